@@ -1,0 +1,5 @@
+"""The ``stereotrack`` command-line tool."""
+
+from stereotrack.cli.main import main
+
+__all__ = ["main"]
