@@ -174,7 +174,7 @@ class PointingController:
         sqrt_w_inv = self._sqrt_w_inv.copy()
         q_dot_fixed = np.zeros(n)
         damped = False
-        for _ in range(n + 1):
+        for _ in range(n + 1):  # each pass holds one more joint at its range boundary
             pi = weighted_pseudoinverse(Jt, sqrt_w_inv, damping_max=self.damping_max,
                                         damping_threshold=self.damping_threshold)
             damped = pi.damping > 0.0

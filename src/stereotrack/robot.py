@@ -91,8 +91,7 @@ class Robot:
             self._frame_id = self.model.getFrameId(camera_frame)
         self.data = self.model.createData()
         self.T_world_base = _as_transform("T_world_base", T_world_base)
-        self._R_wb = np.ascontiguousarray(self.T_world_base[:3, :3])
-        self._t_wb = np.ascontiguousarray(self.T_world_base[:3, 3])
+        self._set_base(self.T_world_base)
         self.lower_rad = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper_rad = np.array(self.model.upperPositionLimit, dtype=float)
         self.speed_limit_rad_s = np.array(self.model.velocityLimit, dtype=float)
@@ -125,9 +124,13 @@ class Robot:
         other.__dict__.update(self.__dict__)
         other.data = self.model.createData()
         other.T_world_base = _as_transform("T_world_base", T_world_base)
-        other._R_wb = np.ascontiguousarray(other.T_world_base[:3, :3])
-        other._t_wb = np.ascontiguousarray(other.T_world_base[:3, 3])
+        other._set_base(other.T_world_base)
         return other
+
+    def _set_base(self, T_world_base: np.ndarray) -> None:
+        self._R_wb = np.ascontiguousarray(T_world_base[:3, :3])
+        self._t_wb = np.ascontiguousarray(T_world_base[:3, 3])
+        self._base_is_identity = bool(np.array_equal(T_world_base, np.eye(4)))
 
     def check_joints(self, q_rad: np.ndarray, name: str = "q_rad") -> np.ndarray:
         """Validate a configuration: shape (n,), finite, within the joint range.
@@ -152,6 +155,8 @@ class Robot:
                                           pin.LOCAL_WORLD_ALIGNED)
         pin.updateFramePlacement(self.model, self.data, self._frame_id)
         oMf = self.data.oMf[self._frame_id]
+        if self._base_is_identity:
+            return CameraState(oMf.translation.copy(), oMf.rotation.copy(), J_base)
         R_wb = self._R_wb
         x_world = R_wb @ oMf.translation + self._t_wb
         R_world_camera = R_wb @ oMf.rotation

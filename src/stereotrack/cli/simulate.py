@@ -1,0 +1,93 @@
+"""``stereotrack simulate``: one run of the leader-follower cell simulator."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["add_sim_arguments", "config_from_args", "register"]
+
+PROGRESS_FROM_CYCLES = 20000
+"""Runs with at least this many control cycles report progress on stderr."""
+
+
+def add_sim_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="approach", choices=("static", "approach", "tracking"),
+                   help="static target, the paper's approach (Fig. 4) or tracking (Fig. 5)")
+    p.add_argument("--task", default="stereographic", help="task parametrization (see `tasks`)")
+    p.add_argument("--gain", type=float, default=4.0, metavar="1/s", help="Kp (default 4)")
+    p.add_argument("--period-ms", type=float, default=12.0, help="control period (default 12)")
+    p.add_argument("--delay-ms", type=float, default=0.0, help="measurement delay (default 0)")
+    p.add_argument("--noise-mm", type=float, default=0.0, help="measurement noise, 1 sigma")
+    p.add_argument("--duration-s", type=float, default=None, help="default: the scenario's")
+    p.add_argument("--seed", type=int, default=0, help="seed of the leader motion and noise")
+    p.add_argument("--q0-deg", type=float, nargs="+", default=None, metavar="A",
+                   help="follower start joints in degrees")
+    p.add_argument("--target-m", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="static target in the follower's base frame (static scenario)")
+    p.add_argument("--leader-speed", type=float, default=0.5, metavar="M/S",
+                   help="tracking: the leader's top speed (default 0.5)")
+    p.add_argument("--estimator", default="none",
+                   help="target estimate: none (the paper: delayed position, P = 0), exact "
+                   "(oracle), or an installed estimator")
+
+
+def config_from_args(args: argparse.Namespace):  # noqa: ANN201
+    from stereotrack.sim import SimConfig
+
+    return SimConfig(
+        scenario=args.scenario, task=args.task, gain_per_s=args.gain,
+        period_s=args.period_ms / 1000.0, delay_s=args.delay_ms / 1000.0,
+        noise_m=args.noise_mm / 1000.0, duration_s=args.duration_s, seed=args.seed,
+        q0_deg=None if args.q0_deg is None else tuple(args.q0_deg),
+        target_m=None if args.target_m is None else tuple(args.target_m),
+        estimator=args.estimator, leader_speed_m_s=args.leader_speed,
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="simulate the leader-follower cell",
+                       description="Simulate the follower tracking a target; print a summary, "
+                       "optionally write CSV and plots.")
+    add_sim_arguments(p)
+    p.add_argument("--out", type=Path, default=None, help="write run.csv and plots here")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=run)
+
+
+def _progress(k: int, total: int) -> None:
+    if k:
+        print(f"simulate: {100 * k // total}% ({k} of {total} cycles)", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    from stereotrack.sim import simulate, summarize
+
+    config = config_from_args(args)
+    cycles = (config.duration_s or 0.0) / config.period_s
+    result = simulate(config, progress=_progress if cycles >= PROGRESS_FROM_CYCLES else None)
+    summary = summarize(result)
+    if args.out is not None:
+        write_outputs(result, summary, args.out)
+    if args.json:
+        print(json.dumps(summary.to_dict()))
+    else:
+        for key, value in summary.to_dict().items():
+            print(f"{key:28s} {value if not isinstance(value, float) else f'{value:.6g}'}")
+    return 0
+
+
+def write_outputs(result, summary, out: Path) -> None:  # noqa: ANN001
+    from stereotrack.sim.plots import plot_angle_error, plot_tracking
+    from stereotrack.sim.record import write_csv
+
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = result.config
+    write_csv(result, out / "run.csv")
+    (out / "summary.json").write_text(json.dumps(summary.to_dict(), indent=2) + "\n")
+    plot_angle_error([result], [cfg.task], out / "angle_error.png",
+                     title=f"{cfg.scenario}: angle error")
+    if cfg.scenario == "tracking":
+        plot_tracking(result, out / "tracking.png", title=f"tracking, task {cfg.task}")

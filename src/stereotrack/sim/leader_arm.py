@@ -1,0 +1,70 @@
+"""The leader robot following its end-effector reference r(t) (the operator's command).
+
+Resolved-rate position control of the leader's end effector (its tool0 frame origin), on its
+own kinematics and within its limits:
+
+    q_dot = Jv^T (Jv Jv^T + lambda^2 I)^-1 (r_dot + K (r - p)) + (I - Jv+ Jv) F_centre
+
+with a small constant damping lambda (the leader is a simulated operator's robot, it must never
+blow up near a singularity), joint-range centring in the null space, the whole vector scaled to
+the speed limits and the joints clipped to their range. The target the follower looks at is the
+leader's actual end effector p(t) = FK(q(t)), with its actual velocity Jv q_dot.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.robot import Robot
+
+__all__ = ["LeaderRun", "track_reference"]
+
+_DAMPING = 1e-2
+
+
+class LeaderRun(NamedTuple):
+    q_rad: np.ndarray
+    """(K, n) leader joint positions."""
+    p_world_m: np.ndarray
+    """(K, 3) end-effector positions: the follower's target."""
+    v_world_m_s: np.ndarray
+    """(K, 3) end-effector velocities."""
+
+
+def track_reference(
+    leader: Robot,
+    q0_rad: np.ndarray,
+    t_s: np.ndarray,
+    r_world_m: np.ndarray,
+    r_dot_world_m_s: np.ndarray,
+    *,
+    gain_per_s: float = 20.0,
+    centring_gain_per_s: float = 0.2,
+) -> LeaderRun:
+    """Simulate the leader tracking r(t) at the sample times t_s (uniform steps)."""
+    K = t_s.size
+    n = leader.n_joints
+    q = leader.check_joints(q0_rad, "leader q0_rad").copy()
+    mid = 0.5 * (leader.upper_rad + leader.lower_rad)
+    inv_h2 = centring_gain_per_s / (0.5 * (leader.upper_rad - leader.lower_rad)) ** 2
+    v_max = leader.speed_limit_rad_s
+    Q = np.empty((K, n))
+    P = np.empty((K, 3))
+    V = np.empty((K, 3))
+    eye3 = np.eye(3) * _DAMPING**2
+    for k in range(K):
+        x, _, J = leader.camera_state(q)
+        Jv = J[:3]
+        dt = t_s[k + 1] - t_s[k] if k + 1 < K else (t_s[k] - t_s[k - 1] if k else 0.0)
+        v_cmd = r_dot_world_m_s[k] + gain_per_s * (r_world_m[k] - x)
+        G = Jv @ Jv.T
+        Jp = Jv.T @ np.linalg.inv(G + eye3)
+        q_dot = Jp @ v_cmd - (np.eye(n) - Jp @ Jv) @ (inv_h2 * (q - mid))
+        ratio = float(np.max(np.abs(q_dot) / v_max))
+        if ratio > 1.0:
+            q_dot /= ratio
+        Q[k], P[k], V[k] = q, x, Jv @ q_dot
+        q = np.clip(q + q_dot * dt, leader.lower_rad, leader.upper_rad)
+    return LeaderRun(Q, P, V)

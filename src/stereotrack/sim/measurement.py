@@ -1,0 +1,45 @@
+"""What the follower knows of the target: delayed, noisy position measurements.
+
+    p_meas(t_k) = p(t_k - delay_s) + n_k,     n_k ~ N(0, noise_m^2 I3), seeded
+
+with p interpolated linearly between samples and held at its first value before t_0. The
+measurement's time stamp t_k - delay_s is returned too (an estimator predicts across it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+
+__all__ = ["MeasurementModel", "Measurements"]
+
+
+class Measurements(NamedTuple):
+    p_world_m: np.ndarray
+    """(K, 3) measured positions available at t_k."""
+    t_measured_s: np.ndarray
+    """(K,) the time each measured position refers to (t_k - delay)."""
+
+
+@dataclass(frozen=True)
+class MeasurementModel:
+    delay_s: float = 0.0
+    noise_m: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("delay_s", "noise_m"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise InvalidInputError(name, "a finite value >= 0", f"{v}")
+
+    def measure(self, t_s: np.ndarray, p_world_m: np.ndarray) -> Measurements:
+        t_meas = t_s - self.delay_s
+        p = np.column_stack([np.interp(t_meas, t_s, p_world_m[:, i]) for i in range(3)])
+        if self.noise_m > 0:
+            p = p + np.random.default_rng(self.seed).normal(scale=self.noise_m, size=p.shape)
+        return Measurements(p, t_meas)

@@ -1,0 +1,247 @@
+"""The leader-follower cell simulator: leader motion -> measurement -> estimate -> follower.
+
+The pipeline of one run (all times t_k = k T, k = 0..K):
+
+1. the leader's end-effector reference r(t) (a scenario's :mod:`leader_motion`) and the
+   leader arm tracking it (:mod:`leader_arm`): the true target p(t) and its velocity;
+2. the measurement model (:mod:`measurement`): p delayed by ``delay_s`` plus noise;
+3. the target estimate handed to the controller: ``none`` (the paper: the delayed measurement
+   and P = 0), ``exact`` (an oracle: the true p and p_dot, for reference runs), or
+   ``kalman`` once an estimator is installed (see ``ESTIMATORS``);
+4. the follower's closed loop (:mod:`follower`), then the angle error against the true p.
+
+Steps 1-3 do not depend on the follower, so they are computed for the whole run first.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.controller import ControlStatus, PointingController
+from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
+from stereotrack.objectives import JointCentring, StandOffBand
+from stereotrack.robot import Robot
+from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
+from stereotrack.sim.follower import STATUS_CODES, FollowerRun, run_follower
+from stereotrack.sim.leader_arm import track_reference
+from stereotrack.sim.measurement import MeasurementModel, Measurements
+from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
+from stereotrack.sim.summary import RunSummary, first_time_below, summarize_errors
+from stereotrack.tasks import make_task
+
+__all__ = [
+    "ESTIMATORS",
+    "MIN_START_DISTANCE_M",
+    "SimConfig",
+    "SimResult",
+    "align",
+    "angle_errors_rad",
+    "make_controller",
+    "simulate",
+    "summarize",
+]
+
+MIN_START_DISTANCE_M = 1e-3
+"""A static target closer than this to the start camera position is refused."""
+
+TargetEstimate = tuple[np.ndarray, np.ndarray | None]
+Estimator = Callable[
+    [np.ndarray, Measurements, np.ndarray, np.ndarray, "SimConfig"], TargetEstimate
+]
+
+
+def _estimate_none(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
+    return meas.p_world_m, None
+
+
+def _estimate_exact(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
+    return p_true, v_true
+
+
+ESTIMATORS: dict[str, Estimator] = {"none": _estimate_none, "exact": _estimate_exact}
+"""Target estimators by name: (t_s, measurements, p_true, v_true, config) -> (p, p_dot or None)."""
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """One run's settings. None means the scenario's default."""
+
+    scenario: str = "approach"
+    task: str = "stereographic"
+    gain_per_s: float = 4.0
+    period_s: float = 0.012
+    delay_s: float = 0.0
+    noise_m: float = 0.0
+    duration_s: float | None = None
+    seed: int = 0
+    q0_deg: tuple[float, ...] | None = None
+    target_m: tuple[float, float, float] | None = None
+    estimator: str = "none"
+    leader_speed_m_s: float = 0.5
+    joint_centring_gain_per_s: float = 0.2
+    stand_off_m: tuple[float, float] | None = (0.6, 4.0)
+    speed_limit_fraction: float = 1.0
+    joint_weights: tuple[float, ...] | None = None
+    extra_objectives: tuple = field(default=())
+
+    def __post_init__(self) -> None:
+        scenario_defaults(self.scenario)
+        make_task(self.task)
+        if self.estimator not in ESTIMATORS:
+            raise UnknownNameError("estimator", self.estimator, list(ESTIMATORS))
+        for name in ("gain_per_s", "period_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidInputError(name, "a finite value > 0", f"{v}")
+        if self.duration_s is not None and not (math.isfinite(self.duration_s)
+                                                and 0 < self.duration_s <= 3600):
+            raise InvalidInputError("duration_s", "a duration in (0, 3600] s", f"{self.duration_s}")
+
+
+class SimResult(NamedTuple):
+    config: SimConfig
+    t_s: np.ndarray
+    """(K+1,) sample times."""
+    q_rad: np.ndarray
+    """(K+1, n) follower joints."""
+    q_dot_rad_s: np.ndarray
+    """(K, n) commanded speeds."""
+    error: np.ndarray
+    """(K, m) task error seen by the controller."""
+    status: np.ndarray
+    """(K,) controller status codes (see sim.follower.STATUS_CODES)."""
+    p_world_m: np.ndarray
+    """(K+1, 3) true target."""
+    p_measured_world_m: np.ndarray
+    """(K, 3) measured target."""
+    angle_error_rad: np.ndarray
+    """(K+1,) angle between view axis and true line of sight."""
+    q_leader_rad: np.ndarray | None
+    """(K+1, n) leader joints, None when the target is a bare point."""
+    speed_limit_rad_s: np.ndarray
+    wall_time_s: float
+
+
+def make_controller(robot: Robot, config: SimConfig) -> PointingController:
+    """The follower's controller for a configuration (objectives as configured)."""
+    objectives: list = []
+    if config.joint_centring_gain_per_s > 0:
+        objectives.append(JointCentring(robot.lower_rad, robot.upper_rad,
+                                        config.joint_centring_gain_per_s))
+    if config.stand_off_m is not None:
+        objectives.append(StandOffBand(*config.stand_off_m))
+    objectives.extend(config.extra_objectives)
+    return PointingController(
+        robot, make_task(config.task), gain_per_s=config.gain_per_s, period_s=config.period_s,
+        objectives=objectives, joint_weights=config.joint_weights,
+        speed_limit_fraction=config.speed_limit_fraction,
+    )
+
+
+def angle_errors_rad(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.ndarray:
+    """theta_k = angle(e3(q_k), p_k - x(q_k)) for each row; nan where p is at the camera."""
+    out = np.empty(q_rad.shape[0])
+    for k in range(q_rad.shape[0]):
+        x, R = robot.camera_pose(q_rad[k])
+        z = p_world_m[k] - x
+        d = float(np.linalg.norm(z))
+        if d < 1e-9:
+            out[k] = math.nan
+            continue
+        e3z = float(R[:, 2] @ z) / d
+        out[k] = math.atan2(float(np.linalg.norm(np.cross(R[:, 2], z))) / d, e3z)
+    return out
+
+
+def align(controller: PointingController, q0_rad: np.ndarray, p_world_m: np.ndarray,
+          tolerance_rad: float = 1e-7, max_steps: int = 5000) -> np.ndarray:
+    """Run the controller on a static target until aligned (for runs that start aligned)."""
+    q = controller.robot.check_joints(q0_rad).copy()
+    p = np.asarray(p_world_m, dtype=float)
+    for _ in range(max_steps):
+        step = controller.step_unchecked(q, p, None)
+        q = step.q_next_rad
+        if step.angle_error_rad < tolerance_rad:
+            break
+    return q
+
+
+def simulate(
+    config: SimConfig,
+    cell: Cell | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimResult:
+    """Run one scenario; see the module docstring."""
+    started = time.perf_counter()
+    cell = cell or paper_cell()
+    defaults = scenario_defaults(config.scenario)
+    duration = config.duration_s if config.duration_s is not None else defaults.duration_s
+    K = max(int(round(duration / config.period_s)), 1)
+    t = np.arange(K + 1) * config.period_s
+    follower = cell.follower
+    q0_deg = config.q0_deg if config.q0_deg is not None else defaults.q0_deg
+    q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
+
+    q_leader = None
+    if defaults.uses_leader_arm and config.target_m is None:
+        leader = cell.leader
+        q_home = np.radians(LEADER_HOME_DEG)
+        r0 = leader.camera_pose(q_home)[0]
+        r, r_dot = leader_motion(config.scenario, r0, config.seed,
+                                 config.leader_speed_m_s).sample(t)
+        run = track_reference(leader, q_home, t, r, r_dot)
+        p_true, v_true, q_leader = run.p_world_m, run.v_world_m_s, run.q_rad
+    else:
+        target = config.target_m if config.target_m is not None else DEFAULT_STATIC_TARGET_M
+        target_arr = np.asarray(target, dtype=float)
+        if target_arr.shape != (3,) or not np.all(np.isfinite(target_arr)):
+            raise InvalidInputError("target_m", "3 finite coordinates", f"{target_arr.tolist()}")
+        distance = float(np.linalg.norm(target_arr - follower.camera_pose(q0)[0]))
+        if distance < MIN_START_DISTANCE_M:
+            raise TargetAtCameraError(distance, MIN_START_DISTANCE_M)
+        p_true = np.tile(target_arr, (K + 1, 1))
+        v_true = np.zeros((K + 1, 3))
+
+    meas = MeasurementModel(config.delay_s, config.noise_m, config.seed).measure(t, p_true)
+    p_ctrl, v_ctrl = ESTIMATORS[config.estimator](t, meas, p_true, v_true, config)
+
+    controller = make_controller(follower, config)
+    if defaults.start_aligned:
+        q0 = align(controller, q0, p_true[0])
+    run: FollowerRun = run_follower(controller, q0, p_ctrl[:K],
+                                    None if v_ctrl is None else v_ctrl[:K], progress)
+    theta = angle_errors_rad(follower, run.q_rad, p_true)
+    return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
+                     meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
+                     time.perf_counter() - started)
+
+
+def summarize(result: SimResult) -> RunSummary:
+    """The figures of merit of a run (see :mod:`stereotrack.sim.summary`)."""
+    cfg = result.config
+    deg = np.degrees(result.angle_error_rad)
+    settle = scenario_defaults(cfg.scenario).settle_after_s
+    max_after, rms_after = summarize_errors(result.t_s, deg, settle)
+    ratio = np.abs(result.q_dot_rad_s) / result.speed_limit_rad_s
+    held = [STATUS_CODES[s] for s in (ControlStatus.TARGET_AT_CAMERA, ControlStatus.TASK_UNDEFINED)]
+    return RunSummary(
+        task=cfg.task,
+        scenario=cfg.scenario,
+        period_s=cfg.period_s,
+        duration_s=float(result.t_s[-1]),
+        initial_error_deg=float(deg[0]),
+        final_error_deg=float(deg[-1]),
+        time_to_1deg_s=first_time_below(result.t_s, deg, 1.0),
+        time_to_0_1deg_s=first_time_below(result.t_s, deg, 0.1),
+        max_error_deg_after_settle=max_after,
+        rms_error_deg_after_settle=rms_after,
+        max_joint_speed_ratio=float(ratio.max()) if ratio.size else 0.0,
+        held_cycles=int(np.isin(result.status, held).sum()),
+        wall_time_s=result.wall_time_s,
+    )

@@ -1,0 +1,58 @@
+"""Figures of merit of one run (the JSON that ``stereotrack simulate --json`` prints).
+
+The angle error is measured against the TRUE target p(t), not the measurement:
+
+    theta(t) = acos(e3 . (p - x) / |p - x|)     (the paper's Fig. 4 and 5)
+
+Settling: the error statistics after settling are taken after the first time theta < 1 degree
+(or, for the tracking scenario, after ``settle_after_s``); they are None if that never happens.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["RunSummary", "first_time_below", "summarize_errors"]
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    task: str
+    scenario: str
+    period_s: float
+    duration_s: float
+    initial_error_deg: float
+    final_error_deg: float
+    time_to_1deg_s: float | None
+    time_to_0_1deg_s: float | None
+    max_error_deg_after_settle: float | None
+    rms_error_deg_after_settle: float | None
+    max_joint_speed_ratio: float
+    held_cycles: int
+    """Cycles in which the controller held still (undefined task or no line of sight)."""
+    wall_time_s: float
+
+    def to_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def first_time_below(t_s: np.ndarray, error_deg: np.ndarray, threshold_deg: float) -> float | None:
+    """First time the error is below the threshold, or None."""
+    below = np.flatnonzero(error_deg < threshold_deg)
+    return float(t_s[below[0]]) if below.size else None
+
+
+def summarize_errors(
+    t_s: np.ndarray, error_deg: np.ndarray, settle_after_s: float | None
+) -> tuple[float | None, float | None]:
+    """(max, rms) of the error after settling (see module docstring)."""
+    start = settle_after_s if settle_after_s is not None else first_time_below(t_s, error_deg, 1.0)
+    if start is None:
+        return None, None
+    tail = error_deg[t_s >= start]
+    if tail.size == 0:
+        return None, None
+    return float(tail.max()), float(math.sqrt(float(np.mean(tail * tail))))
