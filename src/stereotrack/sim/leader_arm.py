@@ -47,24 +47,30 @@ def track_reference(
     K = t_s.size
     n = leader.n_joints
     q = leader.check_joints(q0_rad, "leader q0_rad").copy()
+    # work in the leader's base frame (no base transform per step), map back at the end
+    R_wb, t_wb = leader.T_world_base[:3, :3], leader.T_world_base[:3, 3]
+    arm = leader.placed(np.eye(4))
+    r_base = (r_world_m - t_wb) @ R_wb
+    r_dot_base = r_dot_world_m_s @ R_wb
     mid = 0.5 * (leader.upper_rad + leader.lower_rad)
     inv_h2 = centring_gain_per_s / (0.5 * (leader.upper_rad - leader.lower_rad)) ** 2
     v_max = leader.speed_limit_rad_s
+    lower, upper = leader.lower_rad, leader.upper_rad
     Q = np.empty((K, n))
     P = np.empty((K, 3))
     V = np.empty((K, 3))
-    eye3 = np.eye(3) * _DAMPING**2
+    damping = np.eye(3) * _DAMPING**2
+    eye_n = np.eye(n)
+    dt = np.diff(t_s, append=t_s[-1])
     for k in range(K):
-        x, _, J = leader.camera_state(q)
+        x, _, J = arm.camera_state(q)
         Jv = J[:3]
-        dt = t_s[k + 1] - t_s[k] if k + 1 < K else (t_s[k] - t_s[k - 1] if k else 0.0)
-        v_cmd = r_dot_world_m_s[k] + gain_per_s * (r_world_m[k] - x)
-        G = Jv @ Jv.T
-        Jp = Jv.T @ np.linalg.inv(G + eye3)
-        q_dot = Jp @ v_cmd - (np.eye(n) - Jp @ Jv) @ (inv_h2 * (q - mid))
+        v_cmd = r_dot_base[k] + gain_per_s * (r_base[k] - x)
+        Jp = Jv.T @ np.linalg.inv(Jv @ Jv.T + damping)
+        q_dot = Jp @ v_cmd - (eye_n - Jp @ Jv) @ (inv_h2 * (q - mid))
         ratio = float(np.max(np.abs(q_dot) / v_max))
         if ratio > 1.0:
             q_dot /= ratio
         Q[k], P[k], V[k] = q, x, Jv @ q_dot
-        q = np.clip(q + q_dot * dt, leader.lower_rad, leader.upper_rad)
-    return LeaderRun(Q, P, V)
+        q = np.clip(q + q_dot * dt[k], lower, upper)
+    return LeaderRun(Q, P @ R_wb.T + t_wb, V @ R_wb.T)

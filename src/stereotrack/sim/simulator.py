@@ -146,26 +146,34 @@ def make_controller(robot: Robot, config: SimConfig) -> PointingController:
 
 def angle_errors_rad(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.ndarray:
     """theta_k = angle(e3(q_k), p_k - x(q_k)) for each row; nan where p is at the camera."""
-    out = np.empty(q_rad.shape[0])
-    for k in range(q_rad.shape[0]):
+    K = q_rad.shape[0]
+    z = np.empty((K, 3))
+    e3 = np.empty((K, 3))
+    for k in range(K):
         x, R = robot.camera_pose(q_rad[k])
-        z = p_world_m[k] - x
-        d = float(np.linalg.norm(z))
-        if d < 1e-9:
-            out[k] = math.nan
-            continue
-        e3z = float(R[:, 2] @ z) / d
-        out[k] = math.atan2(float(np.linalg.norm(np.cross(R[:, 2], z))) / d, e3z)
-    return out
+        z[k] = p_world_m[k] - x
+        e3[k] = R[:, 2]
+    d = np.sqrt(np.einsum("ij,ij->i", z, z))
+    cos = np.einsum("ij,ij->i", e3, z)
+    sin = np.linalg.norm(np.cross(e3, z), axis=1)
+    return np.where(d >= 1e-9, np.arctan2(sin, cos), math.nan)
 
 
 def align(controller: PointingController, q0_rad: np.ndarray, p_world_m: np.ndarray,
-          tolerance_rad: float = 1e-7, max_steps: int = 5000) -> np.ndarray:
-    """Run the controller on a static target until aligned (for runs that start aligned)."""
+          tolerance_rad: float = 1e-7, max_steps: int = 2000) -> np.ndarray:
+    """Joints that point the camera at a static target (for runs that start aligned).
+
+    Iterates eq 8 with the controller's task, objectives and limits, in 50 ms steps at a gain of
+    10/s (each step halves the error) until the angle error is below ``tolerance_rad``.
+    """
+    fast = PointingController(
+        controller.robot, controller.task, gain_per_s=10.0, period_s=0.05,
+        objectives=controller.objectives, joint_weights=controller.joint_weights,
+    )
     q = controller.robot.check_joints(q0_rad).copy()
     p = np.asarray(p_world_m, dtype=float)
     for _ in range(max_steps):
-        step = controller.step_unchecked(q, p, None)
+        step = fast.step_unchecked(q, p, None)
         q = step.q_next_rad
         if step.angle_error_rad < tolerance_rad:
             break
