@@ -2,6 +2,8 @@
 
     q_dot = J+ (-Kp Psi - P) + (I - J+ Jt) F,     P = (dPsi/dp) p_dot,  F = -sum grad U_i  (eq 8)
 
+(optionally with secondary velocity tasks between the two, :mod:`stereotrack.secondary`),
+
 followed by two limits, applied every cycle of period T:
 
 1. Joint range. A joint whose increment would take it past its range (less ``joint_margin_rad``)
@@ -21,7 +23,7 @@ the boundary (wrong shape, NaN, joints out of range) raises the package's errors
 from __future__ import annotations
 
 from collections.abc import Sequence
-from enum import Enum
+from enum import StrEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -31,12 +33,13 @@ from stereotrack.line_of_sight import LineOfSight, line_of_sight
 from stereotrack.objectives.base import NullSpaceObjective
 from stereotrack.pseudoinverse import weighted_pseudoinverse
 from stereotrack.robot import Robot
+from stereotrack.secondary import SecondaryTask, secondary_terms, solve_secondary
 from stereotrack.tasks.base import Task, pointing_angle_rad
 
 __all__ = ["ControlStatus", "ControlStep", "PointingController"]
 
 
-class ControlStatus(str, Enum):
+class ControlStatus(StrEnum):
     OK = "ok"
     DAMPED = "damped"
     """Jt near singular: damping engaged."""
@@ -83,7 +86,9 @@ class PointingController:
         task: the view-direction parametrization.
         gain_per_s: Kp (1/s).
         period_s: the control period T (0.004 for KR C4 RSI, 0.012 for KR C2).
-        objectives: null-space costs (gradient projection).
+        objectives: null-space costs (gradient projection), lowest priority.
+        secondary: velocity tasks solved in the task null space with strict priority (see
+            :mod:`stereotrack.secondary`), above the objectives.
         joint_weights: diagonal of W (default all 1); a large weight keeps a joint still.
         damping_max, damping_threshold: variable damping near a singular Jt (see
             :mod:`stereotrack.pseudoinverse`); 0 turns it off.
@@ -99,6 +104,7 @@ class PointingController:
         gain_per_s: float = 2.0,
         period_s: float = 0.012,
         objectives: Sequence[NullSpaceObjective] = (),
+        secondary: Sequence[SecondaryTask] = (),
         joint_weights: np.ndarray | Sequence[float] | None = None,
         damping_max: float = 0.05,
         damping_threshold: float = 0.01,
@@ -127,6 +133,7 @@ class PointingController:
         self.gain_per_s = float(gain_per_s)
         self.period_s = float(period_s)
         self.objectives = tuple(objectives)
+        self.secondary = tuple(secondary)
         self.joint_weights = w
         self.damping_max = float(damping_max)
         self.damping_threshold = float(damping_threshold)
@@ -167,6 +174,7 @@ class PointingController:
         if p_dot is not None:
             r = r - terms.target_jacobian @ p_dot
         F = self._null_space_force(q, los)
+        J2, v2 = secondary_terms(self.secondary, q, los) if self.secondary else (None, None)
         Jt = terms.jacobian
         T = self.period_s
         lo = np.minimum((self._lower - q) / T, 0.0)
@@ -179,8 +187,12 @@ class PointingController:
                                         damping_threshold=self.damping_threshold)
             damped = pi.damping > 0.0
             q_dot = q_dot_fixed + pi.J_pinv @ (r - Jt @ q_dot_fixed)
+            N = pi.projector
+            if J2 is not None:
+                dq2, N = solve_secondary(J2, v2, N, q_dot)
+                q_dot += dq2
             if F is not None:
-                q_dot += pi.projector @ F
+                q_dot += N @ F
             free = sqrt_w_inv > 0.0
             over = np.where(free, np.maximum(q_dot - hi, lo - q_dot), 0.0)
             worst = int(np.argmax(over))

@@ -146,7 +146,8 @@ class Robot:
         bad = np.flatnonzero((q < self.lower_rad - tol) | (q > self.upper_rad + tol))
         if bad.size:
             i = int(bad[0])
-            raise JointLimitError(i, float(q[i]), float(self.lower_rad[i]), float(self.upper_rad[i]))
+            raise JointLimitError(i, float(q[i]), float(self.lower_rad[i]),
+                                  float(self.upper_rad[i]))
         return q
 
     def camera_state(self, q_rad: np.ndarray) -> CameraState:

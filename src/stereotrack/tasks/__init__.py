@@ -9,6 +9,7 @@ from stereotrack.tasks.registry import TASKS, make_task
 from stereotrack.tasks.stereographic import StereographicTask
 from stereotrack.tasks.stereographic_factored import StereographicFactoredTask
 from stereotrack.tasks.stereographic_world import StereographicWorldTask
+from stereotrack.tasks.surface_normal import SurfaceNormalTask
 
 __all__ = [
     "TASKS",
@@ -19,6 +20,7 @@ __all__ = [
     "StereographicFactoredTask",
     "StereographicTask",
     "StereographicWorldTask",
+    "SurfaceNormalTask",
     "Task",
     "TaskTerms",
     "camera_frame_terms",

@@ -58,7 +58,7 @@ class StereographicFactoredTask(Task):
     name: ClassVar[str] = "stereographic_factored"
     dim: ClassVar[int] = 2
     equation: ClassVar[str] = "eq 28-32"
-    summary: ClassVar[str] = "stereographic task with (y3+1) factored out: finite at the projection point"
+    summary: ClassVar[str] = "stereographic, (y3+1) factored out: finite at the projection point"
 
     def evaluate(self, los: LineOfSight) -> TaskTerms:
         y = los.y
