@@ -21,6 +21,7 @@ COMMANDS: tuple[str, ...] = (
     "fk",
     "tasks",
     "simulate",
+    "singularity",
 )
 """Command modules, in the order ``--help`` lists them."""
 
