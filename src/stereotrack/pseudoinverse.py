@@ -8,7 +8,10 @@ move less), the weighted pseudoinverse (eq 6 with the metric W, Section V's fix 
 minimizes q_dot^T W q_dot among the solutions of Jt q_dot = v. With D = W^(-1/2) and
 Js = Jt D, J+ = D Js^T (Js Js^T)^-1 = D pinv(Js).
 
-* m = 2 (the minimal tasks): the 2x2 Gram matrix G = Js Js^T is inverted in closed form.
+* m = 2 (the minimal tasks): the 2x2 Gram matrix G = Js Js^T is inverted in closed form while
+  sigma_min > ``GRAM_RTOL`` * sqrt(tr(G)/2). G squares the condition number, so its smallest
+  eigenvalue carries an absolute error of about eps * sigma_max^2 (sigma_min is then only known
+  to about 1e-8 sigma_max); closer to rank one the SVD below is used instead.
 * m > 2 (eq 9): a rank-revealing pseudoinverse from the SVD, singular values below
   ``RANK_RTOL`` * sigma_max dropped (rank <= 2 by construction).
 
@@ -23,7 +26,9 @@ The null-space projector N = I - J0+ Jt is always built from the undamped, rank-
 so null-space motion never disturbs the task wherever the task has full rank.
 
 Joints can be taken out of the solution (``free`` mask, used for joints held at a limit): their
-weight is set to infinity (D_i = 0), which zeroes their rows of J+ and of N.
+weight is set to infinity (D_i = 0), which zeroes their rows of J+ and their rows and columns of
+N = (I - J0+ Jt) diag(free), so that Jt N = 0 still holds and a null-space force on a held joint
+neither moves it nor leaks into the task.
 """
 
 from __future__ import annotations
@@ -32,17 +37,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["RANK_RTOL", "PseudoinverseResult", "weighted_pseudoinverse"]
+__all__ = ["GRAM_RTOL", "RANK_RTOL", "PseudoinverseResult", "weighted_pseudoinverse"]
 
 RANK_RTOL = 1e-9
 """Relative tolerance below which a singular value counts as zero."""
+
+GRAM_RTOL = 1e-4
+"""Relative sigma_min below which a two-row Jt goes to the SVD instead of the 2x2 closed form."""
 
 
 class PseudoinverseResult(NamedTuple):
     J_pinv: np.ndarray
     """(n, m), damped where damping engaged."""
     projector: np.ndarray
-    """(n, n) I - J0+ Jt restricted to the free joints (undamped)."""
+    """(n, n) (I - J0+ Jt) diag(free): restricted to the free joints (undamped)."""
     sigma_min: float
     """Smallest singular value of Jt W^-1/2 (0 if rank deficient)."""
     damping: float
@@ -71,7 +79,9 @@ def weighted_pseudoinverse(
     """J+ and N for ``Jt`` with D = ``sqrt_w_inv`` (W^-1/2 diagonal, 0 for a removed joint)."""
     m, n = Jt.shape
     Js = Jt * sqrt_w_inv
-    free = np.diag((sqrt_w_inv > 0).astype(float))
+    free_mask = (sqrt_w_inv > 0).astype(float)
+    free = np.diag(free_mask)
+    Jt_free = Jt * free_mask  # N = (I - J0 Jt) diag(free): held joints' columns zeroed too
     if m == 2:
         g11 = float(Js[0] @ Js[0])
         g12 = float(Js[0] @ Js[1])
@@ -80,7 +90,7 @@ def weighted_pseudoinverse(
         det = g11 * g22 - g12 * g12
         lam_min = half_tr - np.sqrt(max(half_tr * half_tr - det, 0.0))
         sigma_min = float(np.sqrt(max(lam_min, 0.0)))
-        well_posed = sigma_min > RANK_RTOL * np.sqrt(max(half_tr, 1e-300)) and det > 0.0
+        well_posed = sigma_min > GRAM_RTOL * np.sqrt(max(half_tr, 1e-300)) and det > 0.0
         if well_posed:
             lam2 = 0.0
             if damping_threshold > 0.0 and sigma_min < damping_threshold:
@@ -93,7 +103,7 @@ def weighted_pseudoinverse(
                 Jd = sqrt_w_inv[:, None] * (Js.T @ invd)
             else:
                 Jd = J0
-            return PseudoinverseResult(Jd, free - J0 @ Jt, sigma_min, float(np.sqrt(lam2)))
+            return PseudoinverseResult(Jd, free - J0 @ Jt_free, sigma_min, float(np.sqrt(lam2)))
     lam2 = 0.0
     U_s = np.linalg.svd(Js, compute_uv=False)
     sigma_min = float(U_s[-1]) if U_s.size else 0.0
@@ -105,4 +115,4 @@ def weighted_pseudoinverse(
     Jd, J0, _ = _pinv_svd(Js, lam2)
     J0 = sqrt_w_inv[:, None] * J0
     Jd = sqrt_w_inv[:, None] * Jd
-    return PseudoinverseResult(Jd, free - J0 @ Jt, sigma_min, float(np.sqrt(lam2)))
+    return PseudoinverseResult(Jd, free - J0 @ Jt_free, sigma_min, float(np.sqrt(lam2)))
