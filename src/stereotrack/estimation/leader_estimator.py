@@ -10,9 +10,9 @@ time stamps and extrapolates to the control time with the motion model:
     predict(t): x(t) = F(t - t_k) x_k,     P(t) = F P_k F^T + Q(t - t_k)
 
 with the model of :mod:`stereotrack.estimation.models` ("ca": white jerk, state [p, v, a];
-"cv": white acceleration, state [p, v]). The three world axes share one covariance
-(isotropic noise), so each step is a handful of 3 x 3 products. The estimated velocity is what
-the controller's feedforward P (eq 19) needs: P = (dPsi/dp) v.
+"cv": white acceleration, state [p, v]; "cj": white snap, state [p, v, a, j]). The three world
+axes share one covariance (isotropic noise), so each step is a handful of small products. The
+estimated velocity is what the controller's feedforward P (eq 19) needs: P = (dPsi/dp) v.
 
 Initialization: the first accepted measurement sets p, with v = 0 (and a = 0) and prior standard
 deviations ``initial_velocity_std_m_s`` and ``initial_accel_std_m_s2``.
@@ -50,6 +50,11 @@ DEFAULT_JERK_PSD_M2_S5 = 1.0
 gamepad-like synthetic leader motion at up to 0.5 m/s (tests/test_estimation.py)."""
 DEFAULT_ACCEL_PSD_M2_S3 = 0.03
 """White-acceleration PSD default (model "cv")."""
+DEFAULT_SNAP_PSD_M2_S7 = 3000.0
+"""White-snap PSD default (model "cj"): tuned in the closed loop on the simulator's jerk-limited
+operator motion (0.5 m/s, 36 ms delay, 0.5 mm noise, 12 ms)."""
+DEFAULT_PSD = {"cv": DEFAULT_ACCEL_PSD_M2_S3, "ca": DEFAULT_JERK_PSD_M2_S5,
+               "cj": DEFAULT_SNAP_PSD_M2_S7}
 
 
 class EstimatorStatus(StrEnum):
@@ -100,12 +105,15 @@ class LeaderEstimator:
     """Kalman filter on the leader's position (see the module docstring).
 
     Args:
-        model: "ca" (constant acceleration, white jerk) or "cv" (constant velocity).
+        model: "ca" (constant acceleration, white jerk), "cv" (constant velocity) or "cj"
+            (constant jerk, white snap).
         measurement_noise_m: standard deviation of each measured coordinate.
         jerk_psd_m2_s5: process noise of "ca" (default DEFAULT_JERK_PSD_M2_S5).
         accel_psd_m2_s3: process noise of "cv" (default DEFAULT_ACCEL_PSD_M2_S3).
+        snap_psd_m2_s7: process noise of "cj" (default DEFAULT_SNAP_PSD_M2_S7).
         delay_s: the known measurement delay (used by :meth:`update_received`).
-        initial_velocity_std_m_s, initial_accel_std_m_s2: prior spread at the first measurement.
+        initial_velocity_std_m_s, initial_accel_std_m_s2, initial_jerk_std_m_s3: prior spread
+            at the first measurement.
         max_horizon_s: predictions further out than this are flagged STALE.
     """
 
@@ -116,31 +124,30 @@ class LeaderEstimator:
         measurement_noise_m: float = 5e-4,
         jerk_psd_m2_s5: float | None = None,
         accel_psd_m2_s3: float | None = None,
+        snap_psd_m2_s7: float | None = None,
         delay_s: float = 0.0,
         initial_velocity_std_m_s: float = 1.0,
         initial_accel_std_m_s2: float = 10.0,
+        initial_jerk_std_m_s3: float = 100.0,
         max_horizon_s: float = 0.5,
     ) -> None:
         self.model = motion_model(model)
-        if model == "ca" and accel_psd_m2_s3 is not None:
-            raise InvalidInputError("accel_psd_m2_s3", "jerk_psd_m2_s5 for model 'ca'",
-                                    "accel_psd_m2_s3")
-        if model == "cv" and jerk_psd_m2_s5 is not None:
-            raise InvalidInputError("jerk_psd_m2_s5", "accel_psd_m2_s3 for model 'cv'",
-                                    "jerk_psd_m2_s5")
-        if model == "ca":
-            psd = DEFAULT_JERK_PSD_M2_S5 if jerk_psd_m2_s5 is None else jerk_psd_m2_s5
-            self.process_psd = _positive("jerk_psd_m2_s5", psd)
-        else:
-            psd = DEFAULT_ACCEL_PSD_M2_S3 if accel_psd_m2_s3 is None else accel_psd_m2_s3
-            self.process_psd = _positive("accel_psd_m2_s3", psd)
+        given = {"cv": accel_psd_m2_s3, "ca": jerk_psd_m2_s5, "cj": snap_psd_m2_s7}
+        names = {"cv": "accel_psd_m2_s3", "ca": "jerk_psd_m2_s5", "cj": "snap_psd_m2_s7"}
+        for other, value in given.items():
+            if other != model and value is not None:
+                raise InvalidInputError(names[other], f"{names[model]} for model {model!r}",
+                                        names[other])
+        psd = given[model] if given[model] is not None else DEFAULT_PSD[model]
+        self.process_psd = _positive(names[model], psd)
         self.measurement_noise_m = _positive("measurement_noise_m", measurement_noise_m)
         self.delay_s = _positive("delay_s", delay_s, allow_zero=True)
         self.max_horizon_s = _positive("max_horizon_s", max_horizon_s)
         n = self.model.n_states
         prior = [self.measurement_noise_m**2,
                  _positive("initial_velocity_std_m_s", initial_velocity_std_m_s) ** 2,
-                 _positive("initial_accel_std_m_s2", initial_accel_std_m_s2) ** 2]
+                 _positive("initial_accel_std_m_s2", initial_accel_std_m_s2) ** 2,
+                 _positive("initial_jerk_std_m_s3", initial_jerk_std_m_s3) ** 2]
         self._prior_diag = np.array(prior[:n])
         self._n = n
         self._X = np.zeros((n, 3))  # rows: p, v(, a); columns: world x, y, z
@@ -249,7 +256,7 @@ class LeaderEstimator:
         status = self.status
         if h > self.max_horizon_s:
             status = EstimatorStatus.STALE
-        a = X[2].copy() if self._n == 3 else np.zeros(3)
+        a = X[2].copy() if self._n >= 3 else np.zeros(3)
         return TargetEstimate(t, X[0].copy(), X[1].copy(), a, h, math.sqrt(Pp[0, 0]),
                               math.sqrt(Pp[1, 1]), Pp, status)
 

@@ -19,7 +19,19 @@ n = 3): the jerk is white noise of PSD q [m^2/s^5] (ibid., 6.2.3):
               [h^4/8,  h^3/3, h^2/2],
               [h^3/6,  h^2/2, h    ]]
 
-Both are exact discretizations for any h >= 0 (irregular sampling is fine); F(0) = I, Q(0) = 0.
+``"cj"``, constant jerk (white-snap, state [p, v, a, j], n = 4): the snap (the jerk's rate) is
+white noise of PSD q [m^2/s^7]. It suits a leader whose motion planner limits jerk (a robot
+jogged from a gamepad: the operator's steps in the commanded velocity reach the end effector
+with continuous acceleration and jerk).
+
+In general, for the n-fold integrator driven by white noise of PSD q on its n-th derivative,
+
+    F(h)_ij = h^(j-i) / (j-i)!   (j >= i),
+    Q(h)_ij = q h^(a+b+1) / (a! b! (a+b+1)),   a = n-1-i, b = n-1-j,
+
+which gives the two matrices above for n = 2 and n = 3.
+
+All are exact discretizations for any h >= 0 (irregular sampling is fine); F(0) = I, Q(0) = 0.
 The functions write into preallocated arrays (the estimator calls them every cycle).
 
 Tuning: sampled every T with measurement noise sigma, the steady-state filter behaves like a
@@ -50,9 +62,9 @@ __all__ = [
 
 class MotionModel(NamedTuple):
     name: str
-    """"cv" or "ca"."""
+    """"cv", "ca" or "cj"."""
     n_states: int
-    """Per axis: 2 ([p, v]) or 3 ([p, v, a])."""
+    """Per axis: 2 ([p, v]), 3 ([p, v, a]) or 4 ([p, v, a, j])."""
     psd_unit: str
     """Unit of the process-noise PSD q: "m^2/s^3" (white acceleration) or "m^2/s^5" (jerk)."""
 
@@ -60,6 +72,7 @@ class MotionModel(NamedTuple):
 MODELS: dict[str, MotionModel] = {
     "cv": MotionModel("cv", 2, "m^2/s^3"),
     "ca": MotionModel("ca", 3, "m^2/s^5"),
+    "cj": MotionModel("cj", 4, "m^2/s^7"),
 }
 
 
@@ -72,34 +85,27 @@ def motion_model(name: str) -> MotionModel:
 
 
 def transition(n_states: int, h: float, out: np.ndarray) -> np.ndarray:
-    """F(h) into out (n x n)."""
+    """F(h) into out (n x n): F_ij = h^(j-i)/(j-i)! for j >= i."""
     out[...] = 0.0
     for i in range(n_states):
-        out[i, i] = 1.0
-    out[0, 1] = h
-    if n_states == 3:
-        out[1, 2] = h
-        out[0, 2] = 0.5 * h * h
+        term = 1.0
+        for j in range(i, n_states):
+            out[i, j] = term
+            term *= h / (j - i + 1)
     return out
 
 
 def process_noise(n_states: int, psd: float, h: float, out: np.ndarray) -> np.ndarray:
-    """Q(h) into out (n x n) for the white-acceleration (n = 2) or white-jerk (n = 3) model."""
-    h2 = h * h
-    h3 = h2 * h
-    if n_states == 2:
-        out[0, 0] = psd * h3 / 3.0
-        out[0, 1] = out[1, 0] = psd * h2 / 2.0
-        out[1, 1] = psd * h
-        return out
-    h4 = h3 * h
-    out[0, 0] = psd * h4 * h / 20.0
-    out[0, 1] = out[1, 0] = psd * h4 / 8.0
-    out[0, 2] = out[2, 0] = psd * h3 / 6.0
-    out[1, 1] = psd * h3 / 3.0
-    out[1, 2] = out[2, 1] = psd * h2 / 2.0
-    out[2, 2] = psd * h
+    """Q(h) into out (n x n): Q_ij = q h^(a+b+1)/(a! b! (a+b+1)), a = n-1-i, b = n-1-j."""
+    for i in range(n_states):
+        a = n_states - 1 - i
+        for j in range(n_states):
+            b = n_states - 1 - j
+            out[i, j] = psd * h ** (a + b + 1) / (_FACTORIAL[a] * _FACTORIAL[b] * (a + b + 1))
     return out
+
+
+_FACTORIAL = (1.0, 1.0, 2.0, 6.0, 24.0)
 
 
 def filter_bandwidth_rad_s(n_states: int, psd: float, measurement_noise_m: float,

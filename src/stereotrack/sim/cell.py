@@ -19,7 +19,7 @@ __all__ = ["Cell", "LEADER_HOME_DEG", "gantry_pose", "paper_cell"]
 LEADER_HOME_DEG = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
 """The leader's start pose (KUKA's KRL start pose): flange pointing away from its base."""
 
-DEFAULT_LEADER_BASE_M = (3.6, 0.0, 2.6)
+DEFAULT_LEADER_BASE_M = (3.8, 0.0, 2.6)
 
 
 def gantry_pose(position_m: tuple[float, float, float]) -> np.ndarray:

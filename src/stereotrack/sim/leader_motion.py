@@ -10,8 +10,9 @@ follower, so its trajectory can be computed ahead of the follower's closed loop.
 * :class:`CsvMotion`: timed positions from a CSV file (columns t_s, x_m, y_m, z_m), interpolated
   linearly, velocity from the interpolant; held at the ends.
 * :class:`OperatorMotion`: a seeded, operator-like motion: a gamepad's velocity set-points, held
-  for random durations, through a critically damped second-order filter (smooth acceleration),
-  kept inside a box about r0 and below ``max_speed_m_s``.
+  for random durations, smoothed the way a jogging robot smooths them (a critically damped
+  third-order filter, (s + wn)^3, on the velocity: continuous acceleration and jerk, as a robot's
+  jerk-limited motion planner gives), kept inside a box about r0 and below ``max_speed_m_s``.
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ class OperatorMotion:
         K = t_s.size
         r = np.empty((K, 3))
         v = np.empty((K, 3))
-        pos, vel, acc_state = r0.copy(), np.zeros(3), np.zeros(3)
+        pos, vel, acc, jerk = r0.copy(), np.zeros(3), np.zeros(3), np.zeros(3)
         setpoint = np.zeros(3)
         next_change = 0.0
         wn = 2.0 * np.pi * self.bandwidth_hz
@@ -138,14 +139,18 @@ class OperatorMotion:
                 direction /= np.linalg.norm(direction)
                 setpoint = direction * self.max_speed_m_s * rng.uniform(0.3, 1.0)
                 next_change = t + rng.uniform(*self.hold_s)
-            # steer back inside the box: reverse the set-point's outward components
-            offset = pos - r0
+            # steer back inside the box: reverse the set-point's outward components, looking
+            # ahead by the filter's lag (about 3 / wn) so that the leader turns before the wall
+            offset = pos + (3.0 / wn) * vel - r0
             out = np.abs(offset) > 0.8 * box
             setpoint = np.where(out & (np.sign(setpoint) == np.sign(offset)), -setpoint, setpoint)
-            # critically damped velocity filter: v'' = wn^2 (s - v) - 2 wn v'
+            # critically damped third-order filter on the velocity:
+            # v''' = wn^3 (s - v) - 3 wn^2 v' - 3 wn v'', poles at -wn (triple)
             if dt > 0:
-                acc_state += dt * (wn * wn * (setpoint - vel) - 2.0 * wn * acc_state)
-                vel = vel + dt * acc_state
+                snap = wn**3 * (setpoint - vel) - 3.0 * wn * wn * acc - 3.0 * wn * jerk
+                jerk = jerk + dt * snap
+                acc = acc + dt * jerk
+                vel = vel + dt * acc
                 speed = float(np.linalg.norm(vel))
                 if speed > self.max_speed_m_s:
                     vel *= self.max_speed_m_s / speed

@@ -6,8 +6,9 @@ The pipeline of one run (all times t_k = k T, k = 0..K):
    leader arm tracking it (:mod:`leader_arm`): the true target p(t) and its velocity;
 2. the measurement model (:mod:`measurement`): p delayed by ``delay_s`` plus noise;
 3. the target estimate handed to the controller: ``none`` (the paper: the delayed measurement
-   and P = 0), ``exact`` (an oracle: the true p and p_dot, for reference runs), or
-   ``kalman`` once an estimator is installed (see ``ESTIMATORS``);
+   and P = 0), ``kalman`` (:class:`~stereotrack.estimation.LeaderEstimator`, a
+   constant-jerk Kalman filter predicting across the delay; its velocity goes into P, eq 19),
+   or ``exact`` (an oracle: the true p and p_dot, for reference runs);
 4. the follower's closed loop (:mod:`follower`), then the angle error against the true p.
 
 Steps 1-3 do not depend on the follower, so they are computed for the whole run first.
@@ -64,7 +65,34 @@ def _estimate_exact(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noq
     return p_true, v_true
 
 
-ESTIMATORS: dict[str, Estimator] = {"none": _estimate_none, "exact": _estimate_exact}
+KALMAN_MODEL = "cj"
+"""Motion model of the simulator's leader estimator: constant jerk (white snap), which matches a
+leader whose motion is jerk-limited (:class:`~stereotrack.sim.leader_motion.OperatorMotion`).
+On the tracking scenario's seeds 0-3 (36 ms delay, 0.5 mm noise) it gave maximum angle errors
+24-32 times lower than P = 0, against 18-23 times with the constant-acceleration model."""
+
+
+def _estimate_kalman(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
+    """The leader estimator fed with each measurement, predicted to the control time t_k."""
+    from stereotrack.estimation import LeaderEstimator
+
+    est = LeaderEstimator(KALMAN_MODEL, measurement_noise_m=max(config.noise_m, 1e-4),
+                          delay_s=config.delay_s)
+    p_hat = np.array(meas.p_world_m, copy=True)
+    v_hat = np.zeros_like(p_hat)
+    for k in range(t_s.size):
+        est.update(float(meas.t_measured_s[k]), meas.p_world_m[k])
+        e = est.predict(float(t_s[k]))
+        if e is not None:
+            p_hat[k], v_hat[k] = e.p_world_m, e.v_world_m_s
+    return p_hat, v_hat
+
+
+ESTIMATORS: dict[str, Estimator] = {
+    "none": _estimate_none,
+    "exact": _estimate_exact,
+    "kalman": _estimate_kalman,
+}
 """Target estimators by name: (t_s, measurements, p_true, v_true, config) -> (p, p_dot or None)."""
 
 
