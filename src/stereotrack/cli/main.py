@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "tasks",
     "simulate",
     "singularity",
+    "report",
 )
 """Command modules, in the order ``--help`` lists them."""
 
