@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "simulate",
     "singularity",
     "report",
+    "rsi",
 )
 """Command modules, in the order ``--help`` lists them."""
 

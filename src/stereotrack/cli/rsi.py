@@ -1,0 +1,234 @@
+"""``stereotrack rsi``: drive KUKA robots over RSI (serve), emulate one (emulate), run a whole
+cell on loopback (demo) and its 60 s timing benchmark (bench)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+_MODES = ("absolute", "relative")
+
+
+def _host_port(name: str):  # noqa: ANN202 - argparse type factory
+    def parse(text: str) -> tuple[str, int]:
+        from stereotrack.errors import InvalidInputError
+        from stereotrack.rsi.udp import parse_host_port
+
+        try:
+            return parse_host_port(text, name)
+        except InvalidInputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("rsi", help="KUKA RSI: serve a robot, emulate one, demo, benchmark",
+                       description="Drive KUKA robots over RSI (Robot Sensor Interface).")
+    rsi = p.add_subparsers(dest="rsi_command", metavar="SUBCOMMAND", required=True)
+    _register_serve(rsi)
+    _register_emulate(rsi)
+    _register_demo(rsi)
+    _register_bench(rsi)
+
+
+def _register_serve(rsi: argparse._SubParsersAction) -> None:
+    s = rsi.add_parser(
+        "serve", help="the real-time external-PC server for one follower robot",
+        description="Answer the follower robot's RSI datagrams with pointing corrections. "
+        "Exactly one target source: --target-m, --leader-listen or --target-udp.")
+    s.add_argument("--listen", type=_host_port("--listen"), default=None, metavar="HOST:PORT",
+                   help="address to bind (default: the ethernet config's IP_NUMBER:PORT, else "
+                   "127.0.0.1:49152)")
+    s.add_argument("--robot-address", default=None, metavar="HOST",
+                   help="accept datagrams only from this host (default: the first sender)")
+    s.add_argument("--sentype", default=None, help="Sen Type (default: the ethernet config's "
+                   "SENTYPE, else ImFree)")
+    s.add_argument("--mode", choices=_MODES, default="absolute",
+                   help="RSI_ON mode: absolute (AK total, HOLDON=1) or relative (increments, "
+                   "HOLDON=0)")
+    s.add_argument("--period-ms", type=float, default=4.0,
+                   help="RSI cycle: 4 (KR C4) or 12 (KR C2, #IPO)")
+    s.add_argument("--robot", default="kr16_2", help="follower robot name or URDF")
+    s.add_argument("--task", default="stereographic", help="task parametrization")
+    target = s.add_mutually_exclusive_group(required=True)
+    target.add_argument("--target-m", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                        help="static target in the follower's base frame [m]")
+    target.add_argument("--leader-listen", type=_host_port("--leader-listen"),
+                        metavar="HOST:PORT", help="follow the leader robot's RSI stream here")
+    target.add_argument("--target-udp", type=_host_port("--target-udp"), metavar="HOST:PORT",
+                        help="timed target positions over UDP ('T X Y Z [VX VY VZ]')")
+    s.add_argument("--duration-s", type=float, default=None, metavar="S",
+                   help="stop cleanly after S seconds (default: until SIGINT/SIGTERM)")
+    s.add_argument("--ethernet-config", type=Path, default=None, metavar="PATH",
+                   help="the robot's RSI ethernet XML (SENTYPE, correction tag, HOLDON, Stop)")
+    s.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
+                   help="write the timing statistics as JSON")
+    s.add_argument("--gain-per-s", type=float, default=2.0, help="task gain Kp [1/s]")
+    s.add_argument("--speed-fraction", type=float, default=0.5,
+                   help="application speed limit as a fraction of the robot's (default 0.5)")
+    s.add_argument("--accel-per-s", type=float, default=5.0,
+                   help="acceleration bound as a multiple of the speed limit per second")
+    s.add_argument("--joint-margin-deg", type=float, default=2.0,
+                   help="stay this far inside the joint range")
+    s.add_argument("--correction-window-deg", type=float, default=90.0,
+                   help="the robot's AXISCORR half-width (ROS context: 90)")
+    s.add_argument("--stale-after-s", type=float, default=0.1,
+                   help="hold still when the target data is older than this")
+    s.add_argument("--leader-base-xyz-m", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("X", "Y", "Z"), help="leader base in the follower's base frame")
+    s.add_argument("--leader-base-rpy-deg", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("R", "P", "Y"), help="leader base orientation (roll pitch yaw)")
+    s.add_argument("--leader-point-m", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("X", "Y", "Z"), help="target point in the leader's tool0 frame")
+    s.add_argument("--leader-robot", default="kr16_2", help="leader robot name or URDF")
+    s.add_argument("--leader-address", default=None, metavar="HOST",
+                   help="accept leader datagrams only from this host")
+    s.add_argument("--leader-ethernet-config", type=Path, default=None, metavar="PATH",
+                   help="the leader's RSI ethernet XML (default: the follower's context)")
+    s.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="run with SCHED_FIFO real-time priority N (needs root/CAP_SYS_NICE)")
+    s.set_defaults(func=_serve)
+
+
+def _register_emulate(rsi: argparse._SubParsersAction) -> None:
+    e = rsi.add_parser("emulate", help="an emulated KR C4 / KR C2 robot running RSI",
+                       description="Send RSI datagrams to a server on a fixed clock and apply "
+                       "its corrections like a KUKA controller (see stereotrack.rsi."
+                       "emulated_robot).")
+    e.add_argument("--target", type=_host_port("--target"), required=True, metavar="HOST:PORT",
+                   help="the server's address")
+    e.add_argument("--cycle-ms", type=int, choices=(4, 12), default=4,
+                   help="4 (KR C4) or 12 (KR C2)")
+    e.add_argument("--mode", choices=_MODES, default="absolute")
+    e.add_argument("--q0-deg", type=float, nargs=6, default=None, metavar="A",
+                   help="start position A1..A6 [deg] (default: 0 -90 90 0 90 0)")
+    e.add_argument("--duration-s", type=float, default=None, metavar="S",
+                   help="stop after S seconds (default: until RSI stops)")
+    e.add_argument("--sentype", default="ImFree")
+    e.add_argument("--robot", default="kr16_2")
+    e.add_argument("--path", choices=("still", "sweep"), default="still",
+                   help="programmed motion (ASPos): still, or a scripted sweep (a leader)")
+    e.add_argument("--servo-lag-ms", type=float, default=20.0, help="first-order servo lag")
+    e.add_argument("--timeout-packets", type=int, default=100,
+                   help="RSI stops after this many late answers")
+    e.add_argument("--kr-c2-first-packet", action="store_true",
+                   help="send KR C2's first <IPOC/>-only datagram")
+    e.add_argument("--report-json", type=Path, default=None, metavar="PATH")
+    e.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="run with SCHED_FIFO real-time priority N")
+    e.set_defaults(func=_emulate)
+
+
+def _register_demo(rsi: argparse._SubParsersAction) -> None:
+    d = rsi.add_parser("demo", help="leader and follower emulated on loopback, live figures",
+                       description="Two emulated robots on loopback: a leader on a scripted "
+                       "path and a follower keeping its camera on the leader's tool.")
+    _cell_options(d, duration=20.0)
+    d.set_defaults(func=_demo)
+
+
+def _register_bench(rsi: argparse._SubParsersAction) -> None:
+    b = rsi.add_parser("bench", help="the 60 s timing benchmark on loopback",
+                       description="Run the demo cell and check: reply latency p99 < 0.5 ms, "
+                       "no late packet, no command beyond the speed limits.")
+    _cell_options(b, duration=60.0)
+    b.set_defaults(func=_bench)
+
+
+def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
+    p.add_argument("--duration-s", type=float, default=duration, metavar="S")
+    p.add_argument("--cycle-ms", type=int, choices=(4, 12), default=4)
+    p.add_argument("--mode", choices=_MODES, default="absolute")
+    p.add_argument("--speed-fraction", type=float, default=0.5)
+    p.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
+                   help="write every figure as JSON")
+    p.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="SCHED_FIFO priority N for the server and the emulated robots")
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from stereotrack.rsi.codec import Mode
+    from stereotrack.rsi.factory import ServeSettings, open_server
+
+    settings = ServeSettings(
+        listen=args.listen, robot_address=args.robot_address, sentype=args.sentype,
+        mode=Mode(args.mode), period_s=args.period_ms / 1e3, robot=args.robot, task=args.task,
+        target_m=None if args.target_m is None else tuple(args.target_m),
+        leader_listen=args.leader_listen, target_udp=args.target_udp,
+        ethernet_config=args.ethernet_config, duration_s=args.duration_s,
+        gain_per_s=args.gain_per_s, speed_fraction=args.speed_fraction,
+        accel_per_s=args.accel_per_s, joint_margin_deg=args.joint_margin_deg,
+        window_deg=args.correction_window_deg, stale_after_s=args.stale_after_s,
+        leader_robot=args.leader_robot, leader_base_xyz_m=tuple(args.leader_base_xyz_m),
+        leader_base_rpy_deg=tuple(args.leader_base_rpy_deg),
+        leader_point_m=tuple(args.leader_point_m), leader_address=args.leader_address,
+        leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority)
+    with open_server(settings) as server:
+        host, port = server.endpoint.address
+        print(f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True)
+        summary = server.run()
+    print(summary.format_text())
+    if args.stats_json is not None:
+        args.stats_json.write_text(summary.to_json())
+    return 0
+
+
+def _emulate(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from stereotrack.rsi.codec import Mode
+    from stereotrack.rsi.emulated_robot import EmulatorConfig
+    from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
+
+    kwargs = {} if args.q0_deg is None else {"q0_deg": tuple(args.q0_deg)}
+    config = EmulatorConfig(cycle_ms=args.cycle_ms, mode=Mode(args.mode), sentype=args.sentype,
+                            servo_lag_s=args.servo_lag_ms / 1e3,
+                            timeout_packets=args.timeout_packets,
+                            first_ipoc_only=args.kr_c2_first_packet, path=args.path, **kwargs)
+    emulated = build_emulated_robot(config, args.robot)
+    report = run_emulator(emulated, args.target, duration_s=args.duration_s,
+                          rt_priority=args.rt_priority)
+    d = asdict(report)
+    d["rtt"] = None if report.rtt is None else report.rtt._asdict()
+    print(json.dumps(d, indent=2))
+    if args.report_json is not None:
+        args.report_json.write_text(json.dumps(d, indent=2))
+    return 1 if report.fault else 0
+
+
+def _run_cell(args: argparse.Namespace, live_every: int) -> int:
+    import math
+
+    from stereotrack.rsi.cell import CellConfig, run_cell
+    from stereotrack.rsi.codec import Mode
+    from stereotrack.rsi.server import LiveFigures
+
+    def live(f: LiveFigures) -> None:
+        if round(f.t_s) % live_every:
+            return
+        err = f"{f.angle_error_deg:6.2f}" if math.isfinite(f.angle_error_deg) else "   -  "
+        print(f"t {f.t_s:5.1f} s  reply p50 {f.reply_p50_us:4.0f} p99 {f.reply_p99_us:4.0f} "
+              f"max {f.reply_max_us:5.0f} us  Delay {f.robot_delay}  lost {f.lost}  "
+              f"clamps {f.clamps}  pointing error {err} deg  target {f.watchdog}", flush=True)
+
+    config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
+                        mode=Mode(args.mode), speed_fraction=args.speed_fraction,
+                        rt_priority=args.rt_priority)
+    report = run_cell(config, on_live=live)
+    print(report.format_text())
+    if args.stats_json is not None:
+        args.stats_json.write_text(json.dumps(report.to_dict(), indent=2))
+    return 0 if all(report.checks().values()) else 1
+
+
+def _demo(args: argparse.Namespace) -> int:
+    return _run_cell(args, live_every=1)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    return _run_cell(args, live_every=5)

@@ -1,0 +1,178 @@
+"""A whole cell on loopback: an emulated leader on a scripted path, an emulated follower, the
+server between them (``stereotrack rsi demo`` and ``stereotrack rsi bench``).
+
+The server runs in this process; each emulated robot runs in its own process (as the real
+controllers are separate machines), sending from an ephemeral port to the server's two sockets
+(both bound to 127.0.0.1 on ephemeral ports). The leader is answered with zero correction and
+followed through its forward kinematics; the follower is driven. After ``duration_s`` the
+server brakes the follower to rest and sends Stop; then the leader is stopped.
+
+Must-show checks (:meth:`CellReport.checks`): reply latency p99 under 0.5 ms, no late packet
+counted by either robot, no commanded step beyond the speed limits, no robot fault.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import multiprocessing as mp
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from stereotrack.errors import StereotrackError
+from stereotrack.rsi.codec import Mode
+from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
+from stereotrack.rsi.factory import ServeSettings, open_server
+from stereotrack.rsi.server import LiveFigures
+from stereotrack.rsi.stats import StatsSummary
+
+__all__ = ["CellConfig", "CellReport", "run_cell"]
+
+log = logging.getLogger(__name__)
+
+REPLY_P99_LIMIT_US = 500.0
+_START_TIMEOUT_S = 60.0
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    cycle_ms: int = 4
+    duration_s: float = 10.0
+    mode: Mode = Mode.ABSOLUTE
+    follower_q0_deg: tuple[float, ...] = (0.0, -90.0, 90.0, 0.0, 45.0, 0.0)
+    leader_q0_deg: tuple[float, ...] = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
+    leader_base_xyz_m: tuple[float, float, float] = (2.6, 0.0, 0.0)
+    leader_base_rpy_deg: tuple[float, float, float] = (0.0, 0.0, 180.0)
+    path: str = "sweep"
+    path_period_s: float = 8.0
+    speed_fraction: float = 0.5
+    servo_lag_s: float = 0.02
+    gain_per_s: float = 2.0
+    rt_priority: int | None = None
+    """SCHED_FIFO priority for the server and both emulated robots (None: ordinary)."""
+
+
+@dataclass(frozen=True)
+class CellReport:
+    config: CellConfig
+    server: StatsSummary
+    follower: EmulatorReport | None
+    leader: EmulatorReport | None
+    angle_error_deg: tuple[tuple[float, float], ...]
+    """(t [s], follower pointing error [deg]) once per live interval."""
+
+    def checks(self) -> dict[str, bool]:
+        robots = [r for r in (self.follower, self.leader) if r is not None]
+        return {
+            f"reply latency p99 < {REPLY_P99_LIMIT_US:.0f} us":
+                self.server.reply_latency.p99_us < REPLY_P99_LIMIT_US,
+            "no late packet counted by the robots":
+                len(robots) == 2 and all(r.late == 0 for r in robots),
+            "no command beyond the speed limits":
+                len(robots) == 2 and all(r.max_speed_ratio <= 1.0 for r in robots),
+            "no robot fault": len(robots) == 2 and all(r.fault is None for r in robots),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"config": {**asdict(self.config), "mode": self.config.mode.value},
+                "server": self.server.to_dict(),
+                "follower": None if self.follower is None else _report_dict(self.follower),
+                "leader": None if self.leader is None else _report_dict(self.leader),
+                "angle_error_deg": [list(x) for x in self.angle_error_deg],
+                "checks": self.checks()}
+
+    def format_text(self) -> str:
+        lines = ["server:", *("  " + x for x in self.server.format_text().splitlines())]
+        for name, r in (("follower", self.follower), ("leader", self.leader)):
+            if r is None:
+                lines.append(f"{name}: no report")
+                continue
+            rtt = r.rtt
+            lines.append(
+                f"{name}: cycles {r.cycles}, late (Delay) {r.late}, invalid answers "
+                f"{r.invalid_answers}, max joint speed ratio {r.max_speed_ratio:.3f}, max accel "
+                f"ratio {r.max_accel_ratio:.3f}, stop {r.stop_reason}, fault {r.fault}, emulator "
+                f"overruns {r.overruns}"
+                + (f", round trip p99 {rtt.p99_us:.0f} us" if rtt and rtt.count else ""))
+        if self.angle_error_deg:
+            half = [e for t, e in self.angle_error_deg if t >= self.config.duration_s / 2
+                    and math.isfinite(e)]
+            if half:
+                lines.append(f"follower pointing error, second half: mean {sum(half)/len(half):.2f}"
+                             f" deg, max {max(half):.2f} deg")
+        lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in self.checks().items()]
+        return "\n".join(lines)
+
+
+def _report_dict(r: EmulatorReport) -> dict[str, Any]:
+    d = asdict(r)
+    d["rtt"] = None if r.rtt is None else r.rtt._asdict()
+    return d
+
+
+def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, stop: Any,
+                   conn: Any, max_duration_s: float, rt_priority: int | None) -> None:
+    from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
+
+    emulated = build_emulated_robot(config)
+    conn.send("ready")
+    if not go.wait(_START_TIMEOUT_S):
+        conn.send(None)
+        return
+    conn.send(run_emulator(emulated, target, duration_s=max_duration_s, should_stop=stop.is_set,
+                           rt_priority=rt_priority))
+
+
+def run_cell(config: CellConfig,
+             on_live: Callable[[LiveFigures], None] | None = None) -> CellReport:
+    """Run the cell (module docstring) and return everything measured."""
+    T = config.cycle_ms / 1e3
+    settings = ServeSettings(
+        listen=("127.0.0.1", 0), leader_listen=("127.0.0.1", 0), mode=config.mode,
+        period_s=T, stop_element=True, duration_s=config.duration_s,
+        speed_fraction=config.speed_fraction, gain_per_s=config.gain_per_s,
+        leader_base_xyz_m=config.leader_base_xyz_m,
+        leader_base_rpy_deg=config.leader_base_rpy_deg, rt_priority=config.rt_priority)
+    follower_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=config.mode,
+                                  q0_deg=config.follower_q0_deg, servo_lag_s=config.servo_lag_s)
+    leader_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=Mode.ABSOLUTE,
+                                q0_deg=config.leader_q0_deg, servo_lag_s=config.servo_lag_s,
+                                path=config.path, path_period_s=config.path_period_s,
+                                ipoc_start=7_000_000)
+    ctx = mp.get_context("spawn")
+    go, stop = ctx.Event(), ctx.Event()
+    trace: list[tuple[float, float]] = []
+
+    def live(f: LiveFigures) -> None:
+        trace.append((round(f.t_s, 3), f.angle_error_deg))
+        if on_live is not None:
+            on_live(f)
+
+    with open_server(settings) as server:
+        targets = {"follower": server.endpoint.address,
+                   "leader": server.session.source.endpoint.address}  # type: ignore[attr-defined]
+        procs = {}
+        for role, cfg in (("follower", follower_cfg), ("leader", leader_cfg)):
+            parent, child = ctx.Pipe()
+            p = ctx.Process(target=_emulator_main, name=f"rsi-{role}", daemon=True,
+                            args=(cfg, targets[role], go, stop, child,
+                                  config.duration_s + 30.0, config.rt_priority))
+            p.start()
+            procs[role] = (p, parent)
+        try:
+            for role, (_proc, conn) in procs.items():
+                if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
+                    raise StereotrackError(f"the emulated {role} did not start")
+            summary = server.run(on_start=go.set, on_live=live)
+        finally:
+            go.set()
+            stop.set()
+        reports: dict[str, EmulatorReport | None] = {}
+        for role, (p, conn) in procs.items():
+            reports[role] = conn.recv() if conn.poll(10.0) else None
+            p.join(5.0)
+            if p.is_alive():
+                p.terminate()
+                p.join(1.0)
+    return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace))

@@ -1,0 +1,98 @@
+"""Runs an :class:`~stereotrack.rsi.emulated_robot.EmulatedRobot` on a fixed clock over UDP.
+
+Like the controller, the emulator is the UDP client: from an ephemeral port it sends one
+datagram per tick t_k = t_0 + k T to the PC and waits for the answer until the next tick
+(answers arriving later, by the kernel's receive timestamp, are late: the robot counts them,
+even when the emulator process itself was scheduled too late to look). If the emulator wakes
+up more than a cycle late (its own scheduling, not the PC's fault), the missed ticks are
+skipped: IPOC moves on, nothing is counted as late, and ``overruns`` says how often.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+
+from stereotrack.rsi.emulated_robot import EmulatedRobot, EmulatorConfig, EmulatorReport
+from stereotrack.rsi.realtime import realtime_priority
+from stereotrack.rsi.stats import SampleRing
+from stereotrack.rsi.udp import UdpEndpoint
+
+__all__ = ["build_emulated_robot", "run_emulator"]
+
+log = logging.getLogger(__name__)
+
+
+def build_emulated_robot(config: EmulatorConfig, robot_name: str = "kr16_2") -> EmulatedRobot:
+    """An emulated robot with the model's limits and RIst from its flange frame."""
+    from stereotrack.errors import UnknownNameError
+    from stereotrack.robot import load_robot
+
+    robot = load_robot(robot_name)
+    try:
+        flange = load_robot(robot_name, camera_frame="flange")
+    except UnknownNameError:  # a URDF without a flange frame: RIst from tool0
+        flange = robot
+    return EmulatedRobot(config, robot, flange)
+
+
+def run_emulator(
+    emulated: EmulatedRobot,
+    target: tuple[str, int],
+    *,
+    duration_s: float | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    bind_host: str = "127.0.0.1",
+    rt_priority: int | None = None,
+) -> EmulatorReport:
+    """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
+    cycle) says so; returns the robot's report."""
+    T = emulated.period_s
+    rtt = SampleRing(1 << 20)
+    with UdpEndpoint(bind_host, 0, timeout_s=T, timestamps=True) as ep, \
+            realtime_priority(rt_priority):
+        log.info("emulated robot at %s:%d -> %s:%d, %g ms cycle", *ep.address, *target,
+                 T * 1e3)
+        t0 = time.perf_counter()
+        k = 0
+        while not emulated.stopped:
+            if duration_s is not None and k * T >= duration_s:
+                break
+            if should_stop is not None and should_stop():
+                break
+            tick = t0 + k * T
+            now = time.perf_counter()
+            if now > tick + T:
+                missed = int((now - tick) / T)
+                emulated.skip_cycles(missed)
+                k += missed
+                continue
+            if tick > now:
+                time.sleep(tick - now)
+            data = emulated.datagram()
+            t_send = time.perf_counter_ns()
+            t_send_wall = time.time_ns()
+            ep.send(data, target)
+            deadline = tick + T
+            deadline_wall = t_send_wall + int((deadline - t_send / 1e9) * 1e9)
+            while True:
+                remaining = deadline - time.perf_counter()
+                if remaining <= 0:
+                    break
+                ep.settimeout(remaining)
+                r = ep.recv()
+                if r is None:
+                    break
+                arrived = r.t_kernel_ns if r.t_kernel_ns is not None else r.t_user_ns
+                if arrived > deadline_wall:  # in the buffer in time for us, not for a robot
+                    break
+                if emulated.receive(r.data):
+                    rtt.add(arrived - t_send_wall)
+                    break
+            emulated.end_cycle()
+            k += 1
+    report = emulated.report(rtt.percentiles())
+    if report.fault:
+        log.error("emulated robot fault: %s", report.fault)
+    return report

@@ -1,0 +1,182 @@
+"""Assembling a server from settings: RSI context, controller, safety limits, target source.
+
+``open_server(settings)`` is a context manager that binds every socket the settings name and
+closes them all on exit, whatever happens. The RSI context comes from ``ethernet_config`` (the
+robot's own XML) or the ROS-Industrial defaults; an explicit ``sentype`` must agree with it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+from stereotrack.rsi.codec import Mode, SenFormatter
+from stereotrack.rsi.ethernet_config import (
+    EthernetConfig,
+    check_mode,
+    default_ethernet_config,
+    load_ethernet_config,
+)
+from stereotrack.rsi.safety import SafetyLimits
+from stereotrack.rsi.server import RsiServer, ServerOptions
+from stereotrack.rsi.session import FollowerSession, SessionConfig
+from stereotrack.rsi.stats import SessionStats
+from stereotrack.rsi.targets import StaticTarget, TargetSource, finite_point
+from stereotrack.rsi.watchdog import TargetWatchdog
+
+__all__ = ["ServeSettings", "T_from_xyz_rpy", "open_server", "resolve_context"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ServeSettings:
+    """Everything ``stereotrack rsi serve`` takes (lengths m, angles deg, times s)."""
+
+    listen: tuple[str, int] | None = None
+    """None: the ethernet config's IP_NUMBER:PORT, else 127.0.0.1:49152."""
+    robot_address: str | None = None
+    sentype: str | None = None
+    mode: Mode = Mode.ABSOLUTE
+    period_s: float = 0.004
+    robot: str = "kr16_2"
+    task: str = "stereographic"
+    target_m: tuple[float, float, float] | None = None
+    leader_listen: tuple[str, int] | None = None
+    target_udp: tuple[str, int] | None = None
+    ethernet_config: Path | None = None
+    stop_element: bool = False
+    """Without an ethernet config: also send a Stop element (KUKA's ROS 2 context)."""
+    duration_s: float | None = None
+    gain_per_s: float = 2.0
+    speed_fraction: float = 0.5
+    accel_per_s: float = 5.0
+    joint_margin_deg: float = 2.0
+    window_deg: float = 90.0
+    stale_after_s: float = 0.1
+    resume_s: float = 0.5
+    decimals: int = 4
+    leader_robot: str = "kr16_2"
+    leader_base_xyz_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    leader_base_rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    leader_point_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    leader_address: str | None = None
+    leader_ethernet_config: Path | None = None
+    rt_priority: int | None = None
+
+
+def T_from_xyz_rpy(xyz_m: tuple[float, ...], rpy_deg: tuple[float, ...]) -> np.ndarray:
+    """4x4 transform: translation xyz, rotation Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = (math.radians(v) for v in rpy_deg)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), \
+        math.sin(y)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array(
+        [[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]) @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    T[:3, 3] = finite_point("base position", xyz_m)
+    return T
+
+
+def resolve_context(config_path: Path | None, mode: Mode, sentype: str | None,
+                    stop_element: bool = False) -> EthernetConfig:
+    """The robot's RSI context, checked against the mode and an explicit SENTYPE."""
+    cfg = (load_ethernet_config(config_path) if config_path is not None
+           else default_ethernet_config(mode, stop=stop_element))
+    if sentype is not None and config_path is not None and sentype != cfg.sentype:
+        raise InvalidInputError("--sentype", f"the robot's SENTYPE {cfg.sentype!r} "
+                                f"({cfg.source})", repr(sentype))
+    if sentype is not None and config_path is None:
+        cfg = EthernetConfig(cfg.ip_number, cfg.port, sentype, cfg.only_send, cfg.send,
+                             cfg.receive, cfg.correction_tag, cfg.correction_holdon,
+                             cfg.stop_tag, cfg.source)
+    check_mode(cfg, mode)
+    for tag in cfg.unsent_receive_tags:
+        log.warning("%s: RECEIVE element %s is not written by stereotrack", cfg.source, tag)
+    return cfg
+
+
+def _listen(settings: ServeSettings, cfg: EthernetConfig) -> tuple[str, int]:
+    if settings.listen is not None:
+        if settings.ethernet_config is not None and settings.listen[1] != cfg.port:
+            log.warning("listening on port %d but the robot sends to PORT %d (%s)",
+                        settings.listen[1], cfg.port, cfg.source)
+        return settings.listen
+    if settings.ethernet_config is not None and cfg.ip_number:
+        return cfg.ip_number, cfg.port
+    return "127.0.0.1", cfg.port
+
+
+@contextmanager
+def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
+    """Bind and assemble everything; all sockets are closed on exit."""
+    from stereotrack.controller import PointingController
+    from stereotrack.robot import load_robot
+    from stereotrack.rsi.udp import UdpEndpoint
+    from stereotrack.tasks import make_task
+
+    sources = [settings.target_m is not None, settings.leader_listen is not None,
+               settings.target_udp is not None]
+    if sum(sources) != 1:
+        raise InvalidInputError("target", "exactly one of --target-m, --leader-listen, "
+                                "--target-udp", f"{sum(sources)}")
+    cfg = resolve_context(settings.ethernet_config, settings.mode, settings.sentype,
+                          settings.stop_element)
+    formatter = SenFormatter(cfg.sentype, cfg.correction_tag, decimals=settings.decimals,
+                             stop_tag=cfg.stop_tag)
+    robot = load_robot(settings.robot)
+    T = settings.period_s
+    margin = math.radians(settings.joint_margin_deg)
+    controller = PointingController(
+        robot, make_task(settings.task), gain_per_s=settings.gain_per_s, period_s=T,
+        speed_limit_fraction=settings.speed_fraction, joint_margin_rad=margin + math.radians(0.5))
+    limits = SafetyLimits.for_robot(
+        robot, T, speed_fraction=settings.speed_fraction,
+        accel_rad_s2=settings.accel_per_s * robot.speed_limit_rad_s, joint_margin_rad=margin,
+        window_rad=math.radians(settings.window_deg),
+        quantum_rad=math.radians(10.0 ** -settings.decimals))
+    with ExitStack() as stack:
+        host, port = _listen(settings, cfg)
+        endpoint = stack.enter_context(UdpEndpoint(host, port, timeout_s=0.0))
+        source = _source(settings, cfg, stack)
+        stack.callback(source.close)
+        session = FollowerSession(
+            controller, limits, source, formatter,
+            SessionConfig(settings.mode, settings.robot_address),
+            watchdog=TargetWatchdog(settings.stale_after_s, settings.resume_s),
+            stats=SessionStats(T))
+        log.info("serving %s:%d (%s, SENTYPE %s, %s)", *endpoint.address, settings.mode.value,
+                 cfg.sentype, cfg.correction_tag)
+        yield RsiServer(session, endpoint, ServerOptions(duration_s=settings.duration_s,
+                                                      rt_priority=settings.rt_priority))
+
+
+def _source(settings: ServeSettings, cfg: EthernetConfig, stack: ExitStack) -> TargetSource:
+    from stereotrack.robot import load_robot
+    from stereotrack.rsi.leader import LeaderRsiTarget
+    from stereotrack.rsi.target_stream import UdpTargetStream
+    from stereotrack.rsi.udp import UdpEndpoint
+
+    if settings.target_m is not None:
+        return StaticTarget(settings.target_m)
+    if settings.target_udp is not None:
+        return UdpTargetStream(stack.enter_context(UdpEndpoint(*settings.target_udp)))
+    if settings.leader_listen is None:
+        raise InvalidInputError("target", "a target source", "none")
+    # the leader is answered with zero correction: safe in either mode, so no HOLDON check
+    lcfg = (load_ethernet_config(settings.leader_ethernet_config)
+            if settings.leader_ethernet_config is not None else cfg)
+    leader = load_robot(settings.leader_robot,
+                        T_world_base=T_from_xyz_rpy(settings.leader_base_xyz_m,
+                                                    settings.leader_base_rpy_deg))
+    fmt = SenFormatter(lcfg.sentype, lcfg.correction_tag, decimals=settings.decimals,
+                       stop_tag=lcfg.stop_tag)
+    ep = stack.enter_context(UdpEndpoint(*settings.leader_listen))
+    return LeaderRsiTarget(ep, leader, fmt, address=settings.leader_address,
+                           p_tool_m=finite_point("leader point", settings.leader_point_m))

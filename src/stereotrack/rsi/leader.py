@@ -1,0 +1,144 @@
+"""The leader robot's own RSI stream as the follower's target (``--leader-listen HOST:PORT``).
+
+The leader is monitored only: each of its datagrams is answered at once with zero correction
+(it keeps following its own program or operator), and its measured axes go through its forward
+kinematics and base pose:
+
+    p_follower_base = T_fb_lb * FK_leader(AIPos) * p_tool
+
+(``T_fb_lb``: the leader base in the follower's base frame, given by the leader ``Robot``'s
+``T_world_base``; ``p_tool``: the target point in the leader's tool0 frame, default its origin).
+Invalid datagrams (NaN, garbage, another sender) and measured positions out of the leader's
+range are counted and do not update the target, so the watchdog holds the follower when the
+leader goes silent or sends nonsense. Reads never block.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import Counter, deque
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from stereotrack.robot import Robot
+from stereotrack.rsi.codec import IpocOnlyDatagram, SenFormatter, parse_rob
+from stereotrack.rsi.errors import DatagramError
+from stereotrack.rsi.stats import SampleRing
+from stereotrack.rsi.targets import TargetState
+from stereotrack.rsi.udp import UdpEndpoint
+
+__all__ = ["LeaderRsiTarget", "LeaderSample"]
+
+log = logging.getLogger(__name__)
+
+
+class LeaderSample(NamedTuple):
+    t_s: float
+    """Server clock at arrival."""
+    ipoc: int
+    q_rad: np.ndarray
+    p_m: np.ndarray
+    """Target point in the follower's base frame."""
+
+
+class LeaderRsiTarget:
+    """Target source fed by the leader's RSI datagrams.
+
+    Args:
+        endpoint: bound socket the leader sends to.
+        robot: the leader, placed at its base pose in the follower's base frame, camera frame
+            = the frame carrying the target (tool0).
+        formatter: answers in the leader's RSI context (its SENTYPE and correction tag).
+        address: accept only this sender host (None: the first sender).
+        p_tool_m: the target point in that frame.
+        history: how many samples to keep for an estimator (``samples``).
+    """
+
+    def __init__(self, endpoint: UdpEndpoint, robot: Robot, formatter: SenFormatter, *,
+                 address: str | None = None, p_tool_m: np.ndarray | None = None,
+                 history: int = 256, max_per_poll: int = 16) -> None:
+        endpoint.settimeout(0.0)
+        self.endpoint = endpoint
+        self.robot = robot
+        self.formatter = formatter
+        self.address = address
+        self.p_tool_m = np.zeros(3) if p_tool_m is None else np.asarray(p_tool_m, dtype=float)
+        self.max_per_poll = max_per_poll
+        self.samples: deque[LeaderSample] = deque(maxlen=history)
+        self.peer: tuple[str, int] | None = None
+        self.received = 0
+        self.answered = 0
+        self.rejected: Counter[str] = Counter()
+        self.foreign = 0
+        self.out_of_range = 0
+        self.reply_ns = SampleRing(1 << 18)
+        self._state: TargetState | None = None
+        self._t_fresh: float | None = None
+
+    def poll(self, t_s: float) -> None:
+        for _ in range(self.max_per_poll):
+            r = self.endpoint.recv()
+            if r is None:
+                return
+            t0 = r.t_kernel_ns if r.t_kernel_ns is not None else r.t_user_ns
+            reply = self.handle(r.data, r.address, time.perf_counter())
+            if reply is None:
+                continue
+            t_ready = time.time_ns()
+            if self.endpoint.send(reply, r.address):
+                self.answered += 1
+                self.reply_ns.add(t_ready - t0)
+
+    def handle(self, data: bytes, address: tuple[str, int], t_s: float) -> bytes | None:
+        """Take one datagram; returns the zero-correction answer (None: do not answer)."""
+        self.received += 1
+        if (self.peer is not None and address != self.peer) or (
+                self.peer is None and self.address is not None and address[0] != self.address):
+            self.foreign += 1
+            return None
+        try:
+            msg = parse_rob(data)
+        except DatagramError as exc:
+            self.rejected[exc.reason] += 1
+            if sum(self.rejected.values()) <= 5:
+                log.warning("leader: %s", exc)
+            return None
+        if self.peer is None:
+            self.peer = address
+            log.info("leader: locked onto %s:%d", *address)
+        if isinstance(msg, IpocOnlyDatagram):
+            return None
+        reply = self.formatter.zero(msg.ipoc)
+        q = np.radians(msg.aipos_deg)
+        if q.shape != (self.robot.n_joints,) or np.any(
+                (q < self.robot.lower_rad - 1e-9) | (q > self.robot.upper_rad + 1e-9)):
+            self.out_of_range += 1
+            return reply
+        x, R = self.robot.camera_pose(q)
+        p = x + R @ self.p_tool_m
+        self._state = TargetState(p, None)
+        self._t_fresh = t_s
+        self.samples.append(LeaderSample(t_s, msg.ipoc, q, p))
+        return reply
+
+    def position_at(self, t_s: float) -> TargetState | None:
+        return self._state
+
+    def age_s(self, t_s: float) -> float:
+        return math.inf if self._t_fresh is None else max(0.0, t_s - self._t_fresh)
+
+    def filenos(self) -> tuple[int, ...]:
+        return (self.endpoint.fileno(),)
+
+    def summary(self) -> dict[str, Any]:
+        p = self.reply_ns.percentiles()
+        return {"received": self.received, "answered": self.answered,
+                "rejected": dict(self.rejected), "foreign": self.foreign,
+                "out_of_range": self.out_of_range,
+                "reply_p99_us": round(p.p99_us, 1) if p.count else None}
+
+    def close(self) -> None:
+        self.endpoint.close()

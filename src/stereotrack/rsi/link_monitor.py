@@ -1,0 +1,101 @@
+"""Watching the robot's datagram stream: IPOC steps, lost packets, gaps, the Delay counter.
+
+IPOC is the robot's millisecond timestamp; its step per packet is not assumed (real KR C4s step
+by 4, simulators by 1): the monitor takes the smallest positive step seen as the nominal one.
+From it, per datagram:
+
+* lost = round(dIPOC / step) - 1 robot packets that never arrived (dIPOC > step);
+* an IPOC jump when dIPOC <= 0 (repeated or reordered) or is off the step grid or huge
+  (a restarted RSI context);
+* a gap when the arrival interval exceeds 2.5 periods (logged: the target is held meanwhile);
+* delay_rise: how much the robot's late-packet counter ``Delay`` rose (answers it did not use);
+* after ``PERIOD_SAMPLES`` packets, the median arrival interval, so that a robot cycling faster
+  than the configured period (which would make per-cycle step limits too loose) is caught.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["PERIOD_SAMPLES", "LinkEvent", "LinkMonitor"]
+
+log = logging.getLogger(__name__)
+
+PERIOD_SAMPLES = 50
+_HUGE_STEPS = 1000
+
+
+class LinkEvent(NamedTuple):
+    lost: int
+    """Robot packets missing before this one."""
+    ipoc_jump: bool
+    delay_rise: int
+    gap: bool
+
+
+class LinkMonitor:
+    """Args: period_s: the configured RSI cycle."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = float(period_s)
+        self.packets = 0
+        self.lost = 0
+        self.ipoc_jumps = 0
+        self.gaps = 0
+        self.delay_last: int | None = None
+        self.delay_max = 0
+        self.delay_resets = 0
+        self.ipoc_step: int | None = None
+        self.median_interval_s: float | None = None
+        self._ipoc: int | None = None
+        self._t: float | None = None
+        self._intervals: list[float] = []
+
+    def update(self, ipoc: int, delay: int | None, t_s: float) -> LinkEvent:
+        self.packets += 1
+        lost = 0
+        jump = False
+        gap = False
+        if self._ipoc is not None:
+            d = ipoc - self._ipoc
+            if d > 0 and (self.ipoc_step is None
+                          or (d < self.ipoc_step and self.packets <= PERIOD_SAMPLES)):
+                self.ipoc_step = d
+            step = self.ipoc_step
+            if d <= 0 or step is None:
+                jump = True
+            elif d != step:
+                ratio = d / step
+                if ratio > _HUGE_STEPS or abs(ratio - round(ratio)) > 0.25:
+                    jump = True
+                else:
+                    lost = round(ratio) - 1
+            if jump:
+                self.ipoc_jumps += 1
+                log.warning("IPOC jump: %d after %d", ipoc, self._ipoc)
+            self.lost += lost
+        if self._t is not None:
+            interval = t_s - self._t
+            if interval > 2.5 * self.period_s:
+                gap = True
+                self.gaps += 1
+                log.warning("no robot datagram for %.1f ms", interval * 1e3)
+            if self.median_interval_s is None:
+                self._intervals.append(interval)
+                if len(self._intervals) >= PERIOD_SAMPLES:
+                    self.median_interval_s = float(np.median(self._intervals))
+        self._ipoc = ipoc
+        self._t = t_s
+        rise = 0
+        if delay is not None:
+            if self.delay_last is not None:
+                if delay > self.delay_last:
+                    rise = delay - self.delay_last
+                elif delay < self.delay_last:
+                    self.delay_resets += 1
+            self.delay_last = delay
+            self.delay_max = max(self.delay_max, delay)
+        return LinkEvent(lost, jump, rise, gap)

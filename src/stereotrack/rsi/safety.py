@@ -1,0 +1,246 @@
+"""The safety layer every joint command passes through before it goes on the wire.
+
+Per cycle of period T, with the last command q_k and the last step s_k = q_k - q_(k-1), the next
+step s = q_(k+1) - q_k is clipped, joint by joint, to the intersection of
+
+    |s| <= v_max T - eps                      (speed: robot limit, or a tighter application one)
+    |s - s_k| <= a_max T^2 - 2 eps            (acceleration)
+    s <= b(d_up),  -s <= b(d_down),   b(d) = sqrt(delta^2 + 2 delta d) - delta,  delta = a_max T^2
+
+where d_up, d_down are the distances from q_k to the nearer of the joint range (less a margin)
+and the robot's correction window (AXISCORR, relative to the start position, less a margin), and
+eps is the wire resolution (the rounding of the sent value must not push a step past a limit).
+b(d) is the largest step from which the joint can still stop within d decelerating at a_max:
+s + s^2 / (2 delta) <= d. It is <= d, and if s_k <= b(d_k) then s_k - delta <= b(d_k - s_k), so
+the intersection is never empty: a joint brakes smoothly to a stop at the boundary instead of
+hitting it. A desired command that is not finite is replaced by "hold" (s = 0, braking as
+needed). The layer reports what it clipped (:class:`Clamp`) and never returns a command outside
+these bounds, whatever it is given.
+
+Units: radians, the robot's joint order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from enum import IntFlag
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+from stereotrack.robot import Robot
+
+__all__ = ["Clamp", "SafetyLayer", "SafetyLimits", "SafetyResult"]
+
+DEFAULT_ACCEL_PER_S = 5.0
+"""Default acceleration bound as a multiple of the speed limit (full speed in 0.2 s): the
+KR 16-2's acceleration limits are not published."""
+
+
+class Clamp(IntFlag):
+    """What the safety layer changed in one command."""
+
+    NONE = 0
+    NON_FINITE = 1
+    """The desired command was not finite: held."""
+    STEP = 2
+    """Per-cycle step (speed) limit."""
+    ACCEL = 4
+    """Change of step (acceleration) limit."""
+    RANGE = 8
+    """Braking before the joint range (with margin)."""
+    WINDOW = 16
+    """Braking before the correction window (AXISCORR, with margin)."""
+
+
+class SafetyResult(NamedTuple):
+    q_command_rad: np.ndarray
+    """The command to send."""
+    step_rad: np.ndarray
+    """q_command - previous command."""
+    clamped: Clamp
+    clamped_joints: int
+    """Bit i set: joint i was clipped."""
+
+
+def _positive(name: str, a: np.ndarray, n: int) -> np.ndarray:
+    a = np.broadcast_to(np.asarray(a, dtype=float), (n,)).copy()
+    if not np.all(np.isfinite(a) & (a > 0)):
+        raise InvalidInputError(name, "finite values > 0", f"{a.tolist()}")
+    return a
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Per-cycle bounds (radians); build with :meth:`for_robot`."""
+
+    period_s: float
+    step_max_rad: np.ndarray
+    step_change_max_rad: np.ndarray
+    lower_rad: np.ndarray
+    """Joint range less the margin."""
+    upper_rad: np.ndarray
+    window_lower_rad: np.ndarray
+    """Correction window relative to the start position, less the margin (<= 0)."""
+    window_upper_rad: np.ndarray
+
+    @classmethod
+    def for_robot(
+        cls,
+        robot: Robot,
+        period_s: float,
+        *,
+        speed_fraction: float = 1.0,
+        application_speed_rad_s: np.ndarray | None = None,
+        accel_rad_s2: np.ndarray | float | None = None,
+        joint_margin_rad: float = math.radians(2.0),
+        window_rad: float = math.radians(90.0),
+        window_margin_rad: float = math.radians(0.5),
+        quantum_rad: float = math.radians(1e-4),
+    ) -> SafetyLimits:
+        """Limits from the robot's model and the application's choices.
+
+        Args:
+            period_s: the RSI cycle T.
+            speed_fraction: application speed limit as a fraction of the robot's, in (0, 1].
+            application_speed_rad_s: an optional per-joint application limit (the tighter wins).
+            accel_rad_s2: acceleration bound per joint (default DEFAULT_ACCEL_PER_S * v_max).
+            joint_margin_rad: stay this far inside the joint range.
+            window_rad: the robot's AXISCORR half-width (ROS context: 90 deg).
+            window_margin_rad: stay this far inside the window.
+            quantum_rad: resolution of the sent value (10^-decimals degrees).
+        """
+        n = robot.n_joints
+        if not (math.isfinite(period_s) and period_s > 0):
+            raise InvalidInputError("period_s", "a finite value > 0", f"{period_s}")
+        if not (0.0 < speed_fraction <= 1.0):
+            raise InvalidInputError("speed_fraction", "a value in (0, 1]", f"{speed_fraction}")
+        v = robot.speed_limit_rad_s * speed_fraction
+        if application_speed_rad_s is not None:
+            v = np.minimum(v, _positive("application_speed_rad_s", application_speed_rad_s, n))
+        a = (DEFAULT_ACCEL_PER_S * robot.speed_limit_rad_s if accel_rad_s2 is None
+             else _positive("accel_rad_s2", accel_rad_s2, n))
+        half = 0.5 * (robot.upper_rad - robot.lower_rad)
+        if not (0.0 <= joint_margin_rad < float(half.min())):
+            raise InvalidInputError("joint_margin_rad", "0 <= margin < half the smallest range",
+                                    f"{joint_margin_rad}")
+        if not (0.0 <= window_margin_rad < window_rad):
+            raise InvalidInputError("window", "0 <= margin < half-width", f"{window_margin_rad}"
+                                    f", {window_rad}")
+        step = v * period_s - quantum_rad
+        change = a * period_s**2 - 2.0 * quantum_rad
+        if not (np.all(step > 0) and np.all(change > 0)):
+            raise InvalidInputError("limits", "steps larger than the wire resolution",
+                                    f"step {step.tolist()}, change {change.tolist()}")
+        w = np.full(n, window_rad - window_margin_rad)
+        return cls(float(period_s), step, change, robot.lower_rad + joint_margin_rad,
+                   robot.upper_rad - joint_margin_rad, -w, w)
+
+
+class SafetyLayer:
+    """Clamps commands one cycle at a time (module docstring); keeps the last command and step.
+
+    Args:
+        limits: the bounds.
+        q_start_rad: the robot's start position (the first command; the window's centre).
+        history: how many past commands :meth:`rollback` can return to.
+    """
+
+    def __init__(self, limits: SafetyLimits, q_start_rad: np.ndarray, history: int = 16) -> None:
+        q = np.array(q_start_rad, dtype=float)
+        if q.shape != limits.step_max_rad.shape or not np.all(np.isfinite(q)):  # boundary
+            raise InvalidInputError("q_start_rad", f"{limits.step_max_rad.shape[0]} finite values",
+                                    f"{q.tolist()}")
+        self.limits = limits
+        self.q_start_rad = q
+        self._q: list[float] = q.tolist()
+        self._s: list[float] = [0.0] * q.shape[0]
+        self._history: deque[list[float]] = deque([self._q], maxlen=history + 1)
+        win_lo = q + limits.window_lower_rad
+        win_hi = q + limits.window_upper_rad
+        self._lo_l = np.maximum(limits.lower_rad, win_lo).tolist()
+        self._hi_l = np.minimum(limits.upper_rad, win_hi).tolist()
+        self._lo_is_window = (win_lo > limits.lower_rad).tolist()
+        self._hi_is_window = (win_hi < limits.upper_rad).tolist()
+        self._vmax = limits.step_max_rad.tolist()
+        self._delta = limits.step_change_max_rad.tolist()
+
+    def apply(self, q_desired_rad: np.ndarray) -> SafetyResult:
+        """The clamped next command for a desired one (any values, NaN included)."""
+        # plain floats: on six joints this is several times faster than numpy
+        q0 = self._q
+        s0 = self._s
+        desired = [float(v) for v in np.asarray(q_desired_rad, dtype=float).ravel()]
+        flags = Clamp.NONE
+        if len(desired) != len(q0) or not all(math.isfinite(v) for v in desired):
+            desired = q0
+            flags |= Clamp.NON_FINITE
+        q_new = []
+        s_new = []
+        mask = 0
+        sqrt = math.sqrt
+        for i, (qi, si, di) in enumerate(zip(q0, s0, desired, strict=True)):
+            delta = self._delta[i]
+            vmax = self._vmax[i]
+            b_up = sqrt(delta * delta + 2.0 * delta * max(self._hi_l[i] - qi, 0.0)) - delta
+            b_dn = sqrt(delta * delta + 2.0 * delta * max(qi - self._lo_l[i], 0.0)) - delta
+            hi = min(vmax, si + delta, b_up)
+            lo = max(-vmax, si - delta, -b_dn)
+            if lo > hi:  # only from rounding: brake as hard as allowed
+                lo = hi = min(max(0.0, si - delta, -vmax), si + delta, vmax)
+            want = di - qi
+            step = want
+            if want > hi:
+                step = hi
+                flags |= (Clamp.STEP if hi == vmax else Clamp.ACCEL if hi == si + delta
+                          else Clamp.WINDOW if self._hi_is_window[i] else Clamp.RANGE)
+            elif want < lo:
+                step = lo
+                flags |= (Clamp.STEP if lo == -vmax else Clamp.ACCEL if lo == si - delta
+                          else Clamp.WINDOW if self._lo_is_window[i] else Clamp.RANGE)
+            if step != want:
+                mask |= 1 << i
+            q_new.append(qi + step)
+            s_new.append(step)
+        self._q = q_new
+        self._s = s_new
+        q = np.array(q_new)
+        s = np.array(s_new)
+        self._history.append(q_new)
+        return SafetyResult(q, s, flags, mask)
+
+    @property
+    def q_command_rad(self) -> np.ndarray:
+        """The last command."""
+        return np.array(self._q)
+
+    @property
+    def step_rad(self) -> np.ndarray:
+        """The last step."""
+        return np.array(self._s)
+
+    def hold(self) -> SafetyResult:
+        """Come to rest where the command is (braking within the acceleration bound)."""
+        return self.apply(np.array(self._q))
+
+    def robot_held(self) -> None:
+        """The robot kept its last command for a cycle (no answer reached it): its step was 0."""
+        self._s = [0.0] * len(self._q)
+
+    def rollback(self, cycles: int) -> int:
+        """The robot did not apply the last ``cycles`` commands (its Delay rose): return to the
+        command it has, at rest. Returns how many commands were taken back."""
+        k = max(0, min(int(cycles), len(self._history) - 1))
+        for _ in range(k):
+            self._history.pop()
+        self._q = self._history[-1]
+        self._s = [0.0] * len(self._q)
+        return k
+
+    @property
+    def at_rest(self) -> bool:
+        """The last step was zero on every joint."""
+        return not any(self._s)

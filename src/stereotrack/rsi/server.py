@@ -1,0 +1,187 @@
+"""The real-time external-PC server: one loop over the robot's socket and the target's sockets.
+
+    wait (select) on the follower socket and the target source's sockets
+    follower datagram(s) waiting -> answer each at once (FollowerSession.handle -> sendto)
+    then poll the target source without blocking (a leader is answered there, zero correction)
+    then run the controller for the next answer (FollowerSession.think)
+
+The follower's answer never waits on anything else: the target sockets are read only after it
+has been sent, without blocking, and the target is whatever arrived before. On SIGINT/SIGTERM
+(or ``duration_s``, or ``should_stop()``) the session brakes the robot to rest within the
+acceleration bound, sends Stop = 1 where the context has a Stop element, and the loop ends once
+the robot has gone quiet (or after ``stop_grace_s``). A second signal aborts at once.
+
+The cyclic garbage collector's existing objects are frozen before the loop (``gc.freeze``), so
+its collections stay short.
+"""
+
+from __future__ import annotations
+
+import gc
+import logging
+import math
+import select
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from types import FrameType
+from typing import NamedTuple
+
+from stereotrack.rsi.realtime import realtime_priority
+from stereotrack.rsi.session import FollowerSession
+from stereotrack.rsi.stats import StatsSummary
+from stereotrack.rsi.udp import UdpEndpoint
+
+__all__ = ["LiveFigures", "RsiServer", "ServerOptions", "stop_signals"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ServerOptions:
+    duration_s: float | None = None
+    select_timeout_s: float = 0.02
+    stop_grace_s: float = 1.0
+    """After the stop: answer at most this long, waiting for the robot to go quiet."""
+    max_burst: int = 16
+    """Datagrams answered per wake-up before the target is polled."""
+    rt_priority: int | None = None
+    """Run the loop with SCHED_FIFO at this priority (see :mod:`stereotrack.rsi.realtime`)."""
+
+
+class LiveFigures(NamedTuple):
+    """Figures over the last interval, for a live display."""
+
+    t_s: float
+    datagrams: int
+    reply_p50_us: float
+    reply_p99_us: float
+    reply_max_us: float
+    robot_delay: int
+    lost: int
+    rejected: int
+    clamps: int
+    angle_error_deg: float
+    watchdog: str
+
+
+@contextmanager
+def stop_signals(on_stop: Callable[[], None]) -> Iterator[None]:
+    """Call ``on_stop`` on SIGINT/SIGTERM (main thread only); a second signal raises
+    KeyboardInterrupt. The previous handlers come back on exit."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    count = [0]
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        count[0] += 1
+        if count[0] > 1:
+            raise KeyboardInterrupt
+        log.warning("signal %d: stopping", signum)
+        on_stop()
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+class RsiServer:
+    """Args: session: the follower's handler; endpoint: its bound socket; options."""
+
+    def __init__(self, session: FollowerSession, endpoint: UdpEndpoint,
+                 options: ServerOptions | None = None) -> None:
+        endpoint.settimeout(0.0)
+        self.session = session
+        self.endpoint = endpoint
+        self.options = options or ServerOptions()
+        self._t_last_rx = -math.inf
+
+    def run(self, *, should_stop: Callable[[], bool] | None = None,
+            on_live: Callable[[LiveFigures], None] | None = None,
+            live_interval_s: float = 1.0,
+            on_start: Callable[[], None] | None = None) -> StatsSummary:
+        """Serve until stopped (module docstring); returns the statistics."""
+        session = self.session
+        opts = self.options
+        fd = self.endpoint.fileno()
+        fds = [fd, *session.source.filenos()]
+        gc.collect()
+        gc.freeze()
+        try:
+            with stop_signals(session.request_stop), realtime_priority(opts.rt_priority):
+                self._loop(fds, fd, should_stop, on_live, live_interval_s, on_start, opts)
+        finally:
+            gc.unfreeze()
+        return session.stats.summary(session.link, session.source.summary())
+
+    def _loop(self, fds: list[int], fd: int, should_stop: Callable[[], bool] | None,
+              on_live: Callable[[LiveFigures], None] | None, live_interval_s: float,
+              on_start: Callable[[], None] | None, opts: ServerOptions) -> None:
+        session = self.session
+        source = session.source
+        period = session.period_s
+        t_start = time.perf_counter()
+        if on_start is not None:
+            on_start()
+        next_check = t_start
+        next_live = t_start + live_interval_s
+        live_mark = 0
+        t_finished: float | None = None
+        while True:
+            now = time.perf_counter()
+            if not session.stop_requested and now >= next_check:
+                next_check = now + 0.1
+                if (opts.duration_s is not None and now - t_start >= opts.duration_s) or (
+                        should_stop is not None and should_stop()):
+                    session.request_stop()
+            if session.finished:
+                if t_finished is None:
+                    t_finished = now
+                quiet = now - self._t_last_rx > 5 * period
+                if session.safety is None or now - t_finished >= opts.stop_grace_s or (
+                        session.stop_sent and session.formatter.stop_tag and quiet):
+                    break
+            ready, _, _ = select.select(fds, [], [], opts.select_timeout_s)
+            if fd in ready:
+                self._serve(opts.max_burst)
+            source.poll(now)
+            session.think()
+            if on_live is not None and now >= next_live:
+                next_live = now + live_interval_s
+                on_live(self._live(now - t_start, live_mark))
+                live_mark = session.stats.reply_ns.count
+
+    def _serve(self, max_burst: int) -> None:
+        session = self.session
+        stats = session.stats
+        ep = self.endpoint
+        for _ in range(max_burst):
+            r = ep.recv()
+            if r is None:
+                return
+            t_s = time.perf_counter()
+            self._t_last_rx = t_s
+            reply = session.handle(r.data, r.address, t_s)
+            if reply is None:
+                continue
+            t_ready = time.time_ns()
+            if ep.send(reply, r.address):
+                t_rx = r.t_kernel_ns if r.t_kernel_ns is not None else r.t_user_ns
+                stats.reply(t_ready - t_rx, t_ready - r.t_user_ns, time.time_ns() - t_ready)
+
+    def _live(self, t_s: float, mark: int) -> LiveFigures:
+        s = self.session
+        p = s.stats.reply_ns.percentiles(mark)
+        last = s.last
+        return LiveFigures(
+            t_s, s.stats.datagrams, p.p50_us, p.p99_us, p.max_us, s.link.delay_max,
+            s.link.lost, sum(s.stats.rejected.values()), sum(s.stats.clamps.values()),
+            math.degrees(last.angle_error_rad) if last is not None else math.nan,
+            last.watchdog.value if last is not None else "-")
