@@ -9,6 +9,7 @@ import pytest
 
 import stereotrack as st
 from stereotrack.sim import SimConfig, angle_errors_rad, make_controller, run_follower
+from stereotrack.sim.trials import random_trials
 
 
 @pytest.fixture(scope="module")
@@ -52,19 +53,6 @@ def test_exponential_decay_breaks_without_the_right_gain(robot: st.Robot) -> Non
     assert norm[999] < 0.9 * norm[0] * math.exp(-2.0 * 0.999)
 
 
-def _random_starts(robot: st.Robot, n: int, seed: int):
-    """Starts in the inner 80% of every joint range; targets 0..179 deg off, 1..2.5 m away."""
-    rng = np.random.default_rng(seed)
-    span = robot.upper_rad - robot.lower_rad
-    q0 = rng.uniform(robot.lower_rad + 0.1 * span, robot.upper_rad - 0.1 * span, size=(n, 6))
-    theta = np.radians(rng.uniform(0.0, 179.0, n))
-    phi = rng.uniform(0.0, 2.0 * math.pi, n)
-    dist = rng.uniform(1.0, 2.5, n)
-    targets = np.array([_target_at_angle(robot, q0[i], theta[i], phi[i], dist[i])
-                        for i in range(n)])
-    return q0, targets, np.degrees(theta)
-
-
 def _final_errors_deg(robot: st.Robot, task: str, q0, targets, steps: int) -> np.ndarray:
     ctrl = make_controller(robot, SimConfig(task=task, gain_per_s=4.0, period_s=0.012))
     out = np.empty(len(q0))
@@ -79,7 +67,8 @@ N_STARTS = 200
 
 @pytest.fixture(scope="module")
 def starts(robot: st.Robot):
-    return _random_starts(robot, N_STARTS, seed=2026)
+    """Starts in the inner 80% of every joint range; targets 0..179 deg off, 1..2.5 m away."""
+    return random_trials(robot, N_STARTS, seed=2026)
 
 
 def test_stereographic_converges_from_every_start(robot: st.Robot, starts) -> None:
