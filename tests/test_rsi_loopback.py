@@ -1,0 +1,212 @@
+"""End to end over UDP on 127.0.0.1: the server and emulated robots (threads), a garbage sender,
+a foreign sender, the clean stop; and the command line. No timing assertions: the figures belong
+to ``stereotrack rsi bench``."""
+
+from __future__ import annotations
+
+import math
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from stereotrack.cli.main import main
+from stereotrack.robot import load_robot
+from stereotrack.rsi.codec import Mode, RobDatagram, format_rob
+from stereotrack.rsi.emulated_robot import EmulatorConfig
+from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
+from stereotrack.rsi.factory import ServeSettings, open_server
+from stereotrack.rsi.target_stream import format_target_sample
+
+LOCAL = "127.0.0.1"
+ROBOT = load_robot("kr16_2")
+Q0_DEG = (0.0, -90.0, 90.0, 0.0, 60.0, 0.0)
+
+
+def pointing_error_deg(q_deg, p):
+    x, R = ROBOT.camera_pose(np.radians(q_deg))
+    u = (p - x) / np.linalg.norm(p - x)
+    return math.degrees(math.acos(np.clip(R[:, 2] @ u, -1.0, 1.0)))
+
+
+def start_robot(target, results, key, **kw):
+    cfg = EmulatorConfig(**{"cycle_ms": 12, "q0_deg": Q0_DEG, "timeout_packets": None, **kw})
+    emu = build_emulated_robot(cfg)
+
+    def run():
+        results[key] = run_emulator(emu, target, duration_s=30.0,
+                                    should_stop=lambda: results.get("stop", False))
+
+    th = threading.Thread(target=run, daemon=True)
+    th.start()
+    return th
+
+
+def pester(target, stop, kinds):
+    """Send garbage and valid-looking datagrams from other sockets until ``stop`` is set."""
+    rng = np.random.default_rng(1)
+    fake = format_rob(RobDatagram(1, (10.0, -80.0, 80.0, 0.0, 30.0, 0.0), None, None, None, 0))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as a, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as b:
+        a.bind((LOCAL, 0))
+        b.bind((LOCAL, 0))
+        while not stop.is_set():
+            if "garbage" in kinds:
+                a.sendto(rng.bytes(int(rng.integers(1, 300))), target)
+            if "foreign" in kinds:
+                b.sendto(fake, target)
+            time.sleep(0.01)
+
+
+@pytest.mark.parametrize("mode", [Mode.ABSOLUTE, Mode.RELATIVE])
+def test_static_target_with_garbage_and_a_foreign_sender(mode):
+    p = np.array([1.6, -0.4, 1.4])
+    settings = ServeSettings(listen=(LOCAL, 0), mode=mode, period_s=0.012,
+                             target_m=tuple(p), duration_s=3.5, stop_element=True,
+                             speed_fraction=0.8, gain_per_s=3.0)
+    results: dict = {}
+    stop = threading.Event()
+    with open_server(settings) as server:
+        addr = server.endpoint.address
+        th = start_robot(addr, results, "robot", mode=mode)
+        noise = threading.Thread(target=pester, args=(addr, stop, ("garbage", "foreign")),
+                                 daemon=True)
+        time.sleep(0.2)
+        noise.start()
+        summary = server.run()
+        stop.set()
+    th.join(10)
+    noise.join(5)
+    report = results["robot"]
+    assert report.stop_reason == "stop_requested" and report.fault is None
+    assert pointing_error_deg(report.q_final_deg, p) < 1.0
+    assert summary.foreign_datagrams > 10  # both other senders are foreign once locked
+    assert summary.reply_latency.count == summary.answered > 100
+    assert report.max_speed_ratio <= 0.8 + 1e-6
+
+
+def test_follower_and_leader_on_two_sockets():
+    base = ((2.4, 0.3, 0.0), (0.0, 0.0, 180.0))
+    settings = ServeSettings(listen=(LOCAL, 0), leader_listen=(LOCAL, 0), period_s=0.012,
+                             duration_s=4.0, stop_element=True, speed_fraction=0.8,
+                             gain_per_s=3.0, leader_base_xyz_m=base[0],
+                             leader_base_rpy_deg=base[1])
+    results: dict = {}
+    with open_server(settings) as server:
+        follower = start_robot(server.endpoint.address, results, "follower")
+        leader = start_robot(server.session.source.endpoint.address, results, "leader",
+                             q0_deg=(0.0, -90.0, 90.0, 0.0, 90.0, 0.0), ipoc_start=9_000_000)
+        summary = server.run()
+        p_leader = server.session.source.position_at(0.0).p_m
+        results["stop"] = True
+    follower.join(10)
+    leader.join(10)
+    assert np.allclose(p_leader, [2.4 - 0.93, 0.3, 1.162], atol=2e-3)
+    assert results["follower"].fault is None and results["leader"].fault is None
+    assert results["leader"].correction_deg == (0.0,) * 6
+    assert pointing_error_deg(results["follower"].q_final_deg, p_leader) < 1.0
+    assert summary.leader["answered"] > 100 and summary.leader["rejected"] == {}
+
+
+def test_udp_target_stream():
+    settings = ServeSettings(listen=(LOCAL, 0), target_udp=(LOCAL, 0), period_s=0.012,
+                             duration_s=3.0, stop_element=True, speed_fraction=0.8,
+                             gain_per_s=3.0)
+    p = np.array([1.5, 0.5, 1.0])
+    results: dict = {}
+    stop = threading.Event()
+    with open_server(settings) as server:
+        stream_at = server.session.source.endpoint.address
+
+        def feed():
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                k = 0
+                while not stop.is_set():
+                    s.sendto(format_target_sample(k * 0.02, p), stream_at)
+                    s.sendto(b"nonsense", stream_at)
+                    k += 1
+                    time.sleep(0.02)
+
+        feeder = threading.Thread(target=feed, daemon=True)
+        feeder.start()
+        th = start_robot(server.endpoint.address, results, "robot")
+        summary = server.run()
+        stop.set()
+    th.join(10)
+    feeder.join(5)
+    assert results["robot"].fault is None
+    assert pointing_error_deg(results["robot"].q_final_deg, p) < 1.0
+    assert summary.leader["received"] > 50 and summary.leader["rejected"]["field_count"] > 50
+
+
+def test_emulator_stops_at_the_timeout_without_a_server(capsys):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as silent:
+        silent.bind((LOCAL, 0))
+        host, port = silent.getsockname()
+        code = main(["rsi", "emulate", "--target", f"{host}:{port}", "--cycle-ms", "4",
+                     "--timeout-packets", "20", "--duration-s", "5"])
+    out = capsys.readouterr().out
+    assert code == 0 and '"stop_reason": "RSITimeout"' in out and '"late": 20' in out
+
+
+def test_cli_help_and_errors(capsys, tmp_path):
+    for args in (["rsi", "--help"], ["rsi", "serve", "--help"], ["rsi", "emulate", "--help"],
+                 ["rsi", "demo", "--help"], ["rsi", "bench", "--help"]):
+        with pytest.raises(SystemExit) as info:
+            main(args)
+        assert info.value.code == 0
+    help_text = capsys.readouterr().out
+    for option in ("--listen", "--robot-address", "--sentype", "--mode", "--period-ms",
+                   "--robot", "--task", "--target-m", "--leader-listen", "--target-udp",
+                   "--duration-s", "--ethernet-config", "--stats-json", "--target",
+                   "--cycle-ms", "--q0-deg"):
+        assert option in help_text
+    with pytest.raises(SystemExit):
+        main(["rsi", "serve", "--target-m", "1", "2", "3", "--target-udp", "127.0.0.1:5"])
+    with pytest.raises(SystemExit):
+        main(["rsi", "serve", "--listen", "localhost", "--target-m", "1", "2", "3"])
+    cfg = tmp_path / "robot.xml"
+    cfg.write_text(
+        "<ROOT><CONFIG><IP_NUMBER>127.0.0.1</IP_NUMBER><PORT>49152</PORT><SENTYPE>KROSHU"
+        "</SENTYPE><ONLYSEND>FALSE</ONLYSEND></CONFIG><SEND><ELEMENTS><ELEMENT TAG=\"DEF_AIPos\""
+        " TYPE=\"DOUBLE\" INDX=\"INTERNAL\"/></ELEMENTS></SEND><RECEIVE><ELEMENTS>"
+        + "".join(f'<ELEMENT TAG="AK.A{i}" TYPE="DOUBLE" INDX="{i}" HOLDON="1"/>'
+                  for i in range(1, 7))
+        + "</ELEMENTS></RECEIVE></ROOT>")
+    code = main(["rsi", "serve", "--listen", "127.0.0.1:0", "--ethernet-config", str(cfg),
+                 "--sentype", "ImFree", "--target-m", "1", "2", "3"])
+    assert code == 2 and "SENTYPE" in capsys.readouterr().err
+    code = main(["rsi", "serve", "--listen", "127.0.0.1:0", "--ethernet-config", str(cfg),
+                 "--mode", "relative", "--target-m", "1", "2", "3"])
+    assert code == 2 and "HOLDON" in capsys.readouterr().err
+
+
+def test_serve_cli_runs_and_writes_stats(tmp_path, capsys):
+    results: dict = {}
+    stats = tmp_path / "stats.json"
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind((LOCAL, 0))
+        port = probe.getsockname()[1]
+    th = threading.Thread(target=lambda: results.setdefault("code", main(
+        ["rsi", "serve", "--listen", f"{LOCAL}:{port}", "--period-ms", "12", "--target-m",
+         "1.6", "0.0", "1.2", "--duration-s", "1.5", "--stats-json", str(stats)])))
+    th.start()
+    time.sleep(0.5)
+    emu = build_emulated_robot(EmulatorConfig(cycle_ms=12, timeout_packets=None))
+    report = run_emulator(emu, (LOCAL, port), duration_s=3.0)
+    th.join(10)
+    assert results["code"] == 0 and report.fault is None
+    assert '"reply_latency"' in stats.read_text()
+    assert "reply latency" in capsys.readouterr().out
+
+
+def test_demo_command_runs_the_cell(capsys, tmp_path):
+    out_json = tmp_path / "cell.json"
+    code = main(["rsi", "demo", "--duration-s", "2", "--cycle-ms", "12", "--stats-json",
+                 str(out_json)])
+    out = capsys.readouterr().out
+    assert code in (0, 1)  # 1: a timing check failed on a loaded machine; figures still out
+    assert "reply latency" in out and "follower: cycles" in out and "leader: cycles" in out
+    assert '"checks"' in out_json.read_text()
