@@ -52,7 +52,7 @@ class PseudoinverseResult(NamedTuple):
     projector: np.ndarray
     """(n, n) (I - J0+ Jt) diag(free): restricted to the free joints (undamped)."""
     sigma_min: float
-    """Smallest singular value of Jt W^-1/2 (0 if rank deficient)."""
+    """Smallest singular value of Jt W^-1/2 (m > 2: the smallest one kept, eq 9's rank 2)."""
     damping: float
     """lambda applied (0: none)."""
 

@@ -4,8 +4,9 @@
 
 Three rows for a two-degree-of-freedom task: since |y| = 1, Jt = -dy/dq has rank at most 2
 everywhere, so the controller must use a rank-revealing pseudoinverse (it does, for any task
-with more than two rows). Psi0 = 0 only at alignment; from straight behind (y = -e3) Jt's rank
-drops further and the error is a (repelling) equilibrium. Defined everywhere.
+with more than two rows). Psi0 = 0 only at alignment; from straight behind (y = -e3) Jt keeps
+rank 2 but -Kp Psi0 = -2 Kp e3 is normal to the sphere there, so J+ maps it to zero: a
+(repelling) equilibrium. Defined everywhere.
 """
 
 from __future__ import annotations

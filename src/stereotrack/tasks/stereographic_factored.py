@@ -23,8 +23,9 @@ joint velocity is zero: an unstable equilibrium of the closed loop, left by any 
 
 Note that ``jacobian`` is NOT dPsi~/dq: it is (y3 + 1) dPsi/dq, the matrix of eq 30. The joint
 velocities, P term and null-space projector equal those of the plain task wherever both are
-defined; Psi~ also vanishes at the projection point, so this task is for control, not for
-judging alignment (use the angle error for that).
+defined (as long as the controller's damping is off for both: its threshold compares the
+singular values of Jt~, (y3 + 1) times those of Jt); Psi~ also vanishes at the projection point,
+so this task is for control, not for judging alignment (use the angle error for that).
 """
 
 from __future__ import annotations
