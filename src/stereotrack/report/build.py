@@ -22,6 +22,8 @@ log = logging.getLogger(__name__)
 SECTIONS: tuple[str, ...] = (
     "approach",
     "tracking",
+    "singularities",
+    "projection_point",
     "roll_drift",
     "surface",
 )
