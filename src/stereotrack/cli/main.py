@@ -20,6 +20,7 @@ COMMANDS: tuple[str, ...] = (
     "demo",
     "fk",
     "tasks",
+    "bench",
     "simulate",
     "singularity",
     "report",

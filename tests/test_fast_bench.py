@@ -1,0 +1,36 @@
+"""``stereotrack bench`` with a tiny size: it runs, prints the JSON fields, and the table."""
+
+from __future__ import annotations
+
+import json
+
+from stereotrack.cli.main import main
+
+FIELDS = ["step_us", "reference_step_us", "pink_step_us", "mink_step_us",
+          "speedup_vs_reference", "speedup_vs_pink", "speedup_vs_mink", "sim_cycles_per_s",
+          "batch_cycles_per_s", "help_startup_s"]
+
+
+def test_bench_json_has_exactly_the_fields(capsys):
+    assert main(["bench", "--json", "--calls", "40"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert list(result) == FIELDS
+    assert set(result["step_us"]) == {"median", "p99", "p999"}
+    assert 0 < result["step_us"]["median"] <= result["step_us"]["p99"] <= result["step_us"]["p999"]
+    for key in ("reference_step_us", "speedup_vs_reference", "sim_cycles_per_s",
+                "batch_cycles_per_s", "help_startup_s"):
+        assert result[key] > 0, key
+    for peer in ("pink", "mink"):  # null exactly when the peer is not installed
+        assert (result[f"{peer}_step_us"] is None) == (result[f"speedup_vs_{peer}"] is None)
+
+
+def test_bench_prints_a_table(capsys):
+    assert main(["bench", "--calls", "20"]) == 0
+    out = capsys.readouterr().out
+    for word in ("fast", "reference", "pink", "mink", "speed-up", "simulator", "batch", "--help"):
+        assert word in out
+
+
+def test_bench_refuses_a_useless_size(capsys):
+    assert main(["bench", "--calls", "3"]) == 2
+    assert "--calls" in capsys.readouterr().err
