@@ -19,7 +19,7 @@ one scratch array.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -59,6 +59,17 @@ def _vector(name: str, v: Any, n: int) -> np.ndarray:
     return a
 
 
+def _bound_step_into(
+    params: np.ndarray, work: np.ndarray, zero3: np.ndarray
+) -> Callable[[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray], int]:
+    def step_into(
+        q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None, out_q_dot: np.ndarray
+    ) -> int:
+        return control_cycle(params, work, q, p, zero3 if p_dot is None else p_dot, out_q_dot)
+
+    return step_into
+
+
 class FastPointingController:
     """Eq 8 for one robot and one task, compiled. Arguments: those of PointingController."""
 
@@ -90,6 +101,7 @@ class FastPointingController:
             q = np.ascontiguousarray(0.5 * (reference.robot.lower_rad + reference.robot.upper_rad))
             warm(control_cycle, (self.params, self.work, q, np.array([2.0, 0.5, 1.0]),
                                  self._zero3, np.zeros(n)), "fast control cycle")
+            self.step_into = _bound_step_into(self.params, self.work, self._zero3)
 
     # -- the reference's settings ------------------------------------------------------------
     @property
@@ -153,7 +165,9 @@ class FastPointingController:
         """Write the joint speeds into ``out_q_dot`` (n,); return the status code (STATUSES).
 
         All arrays float64 and C-contiguous (q (n,), p (3,), p_dot (3,) or None), unvalidated.
-        The other results are in :attr:`outputs`. Allocates nothing.
+        The other results are in :attr:`outputs`. Allocates nothing. (For a compiled controller
+        the instance's ``step_into`` is a closure over the kernel and its arrays: the same call
+        without the attribute look-ups.)
         """
         if self.params is None:
             return self._reference_into(q, p, p_dot, out_q_dot)
