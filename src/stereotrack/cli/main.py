@@ -25,6 +25,7 @@ COMMANDS: tuple[str, ...] = (
     "singularity",
     "report",
     "rsi",
+    "view",
 )
 """Command modules, in the order ``--help`` lists them."""
 
