@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "simulate",
     "singularity",
     "report",
+    "compare",
     "rsi",
     "view",
 )

@@ -22,6 +22,7 @@ log = logging.getLogger(__name__)
 SECTIONS: tuple[str, ...] = (
     "approach",
     "tracking",
+    "monte_carlo",
     "singularities",
     "projection_point",
     "roll_drift",
