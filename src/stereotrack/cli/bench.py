@@ -7,7 +7,8 @@ in the machine's load affects every candidate alike. Each call is timed on its o
 timing, as a real-time loop would run:
 
 * fast step: ``FastPointingController.step_into`` (stereographic task, target velocity,
-  null-space joint centring, joint-range loop, speed saturation), median, p99, p99.9;
+  null-space joint centring, joint-range loop, speed saturation), median, p99, p99.9; the
+  table also shows ``step_unchecked`` (the same cycle returning a ControlStep);
 * reference step: ``PointingController.step_unchecked`` (numpy on Pinocchio), same settings;
 * pink: ``solve_ik`` (FrameTask + PostureTask, daqp); mink: ``solve_ik`` (LookAtTask +
   PostureTask + limits, daqp), both null when not installed (``pip install '.[bench]'``);
@@ -83,14 +84,16 @@ def _percentiles_us(ns: list[int]) -> dict[str, float] | None:
 
 
 def _time_calls(
-    fn: Callable[..., Any], inputs: Inputs, count: int, start: int, sink: list[int]
+    fn: Callable[..., Any], args: Sequence[tuple[Any, ...]], count: int, start: int,
+    sink: list[int],
 ) -> None:
+    """Call fn(*args[i]) for count inputs from start on, each timed on its own."""
     clock = time.perf_counter_ns
-    m = len(inputs)
+    m = len(args)
     for i in range(start, start + count):
-        q, p, p_dot, pose = inputs[i % m]
+        a = args[i % m]
         t0 = clock()
-        fn(q, p, p_dot, pose)
+        fn(*a)
         sink.append(clock() - t0)
 
 
@@ -176,10 +179,11 @@ def run(args: argparse.Namespace) -> int:
     q0 = inputs[0][0]
     out = np.empty(robot.n_joints)
 
-    candidates = {
-        "fast": (lambda q, p, v, pose: fast.step_into(q, p, v, out), args.calls),
-        "reference": (lambda q, p, v, pose: reference.step_unchecked(q, p, v),
-                      max(args.calls // 20, 20)),
+    short = [(q, p, v) for q, p, v, _ in inputs]
+    candidates = {  # name: (function, its arguments per input, calls)
+        "fast": (fast.step_into, [(q, p, v, out) for q, p, v, _ in inputs], args.calls),
+        "fast_step": (fast.step_unchecked, short, max(args.calls // 20, 20)),
+        "reference": (reference.step_unchecked, short, max(args.calls // 20, 20)),
     }
     absent = {}
     for name, make, mods in (
@@ -193,18 +197,18 @@ def run(args: argparse.Namespace) -> int:
             log.warning("%s not installed (missing %s): its row is null; pip install "
                         "'stereotrack[bench]'", name, ", ".join(absent[name]))
         else:
-            candidates[name] = (cycle, max(args.calls // 50, 20))
+            candidates[name] = (cycle, inputs, max(args.calls // 50, 20))
     samples: dict[str, list[int]] = {name: [] for name in candidates}
-    for fn, _ in candidates.values():  # warm-up: caches, lazy imports, first solves
-        _time_calls(fn, inputs, 20, 0, [])
+    for fn, fn_args, _ in candidates.values():  # warm-up: caches, lazy imports, first solves
+        _time_calls(fn, fn_args, 20, 0, [])
     rounds = 20
     gc.collect()
     gc.disable()
     try:
         for r in range(rounds):
-            for name, (fn, total) in candidates.items():
+            for name, (fn, fn_args, total) in candidates.items():
                 per = total // rounds + (1 if r < total % rounds else 0)
-                _time_calls(fn, inputs, per, r * (total // rounds), samples[name])
+                _time_calls(fn, fn_args, per, r * (total // rounds), samples[name])
     finally:
         gc.enable()
     stats = {name: _percentiles_us(s) for name, s in samples.items()}
@@ -241,7 +245,7 @@ def _print_table(
 
     print("KR 16-2, stereographic task + target velocity + joint centring + speed limit")
     print(f"{'candidate':<12}{'calls':>8}{'median':>10}{'p99':>10}{'p99.9':>10}  [us]")
-    for name in ("fast", "reference", "pink", "mink"):
+    for name in ("fast", "fast_step", "reference", "pink", "mink"):
         s = stats.get(name)
         if s is None:
             why = ", ".join(absent.get(name, [])) or "n/a"
@@ -249,6 +253,8 @@ def _print_table(
             continue
         print(f"{name:<12}{len(samples[name]):>8}{s['median']:>10.2f}{s['p99']:>10.2f}"
               f"{s['p999']:>10.2f}")
+    print("(fast: step_into; fast_step: step_unchecked, building the ControlStep like the "
+          "reference)")
     print(f"speed-up vs reference {fmt(result['speedup_vs_reference'], 'x')}, "
           f"vs pink {fmt(result['speedup_vs_pink'], 'x')}, "
           f"vs mink {fmt(result['speedup_vs_mink'], 'x')}")

@@ -51,6 +51,7 @@ from stereotrack.fast.workspace import (
     STATUS_OK,
     STATUS_TARGET_AT_CAMERA,
     STATUS_TASK_UNDEFINED,
+    borrowed,
     views,
 )
 
@@ -80,6 +81,11 @@ def control_cycle(params, work, q, p, p_dot, q_dot):
     ``p_dot`` is the target velocity (zeros for none). No validation (hot path).
     """
     n = q.shape[0]
+    params = borrowed(params)  # no reference counting of the arguments' views either
+    q = borrowed(q)
+    p = borrowed(p)
+    p_dot = borrowed(p_dot)
+    q_dot = borrowed(q_dot)
     (x, R, J, Rj, pj, aj, y, u, dy_dq, dy_dp, psi, Jt, TJ, r, F, lo, hi, sw, q_fixed,
      Jd, J0, Js, V, sig, tmp, tmp2) = views(work, n)
     camera_state_into(params, q, x, R, J, Rj, pj, aj)
