@@ -111,3 +111,13 @@ def test_demo_runs_and_writes_outputs(tmp_path, capsys) -> None:
     summary = json.loads((tmp_path / "summary.json").read_text())
     stereo = [s for s in summary if s["task"] == "stereographic" and s["scenario"] == "approach"]
     assert all(s["final_error_deg"] < 0.1 for s in stereo)
+
+
+def test_help_does_not_import_the_numeric_stack() -> None:
+    """`stereotrack --help` stays fast: the CLI imports no numpy/pinocchio/numba up front."""
+    code = ("import sys; from stereotrack.cli.main import build_parser; build_parser(); "
+            "print(sorted(k for k in ('numpy', 'pinocchio', 'numba') if k in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
