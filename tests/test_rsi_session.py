@@ -383,3 +383,17 @@ def test_target_stream_samples():
     assert np.array_equal(stream.position_at(10.3).p_m, [1, 2, 3])
     assert stream.age_s(10.3) == pytest.approx(0.3)
     assert stream.reordered == 1 and stream.rejected["non_finite"] == 1
+
+
+def test_a_new_rsi_session_after_a_long_silence_starts_from_its_own_position():
+    s = session()
+    first = robot()
+    drive(first, s, 300)
+    assert s.safety is not None and np.any(s.safety.q_command_rad != s.safety.q_start_rad)
+    second = robot(q0_deg=(10.0, -80.0, 80.0, 0.0, 40.0, 0.0), ipoc_start=9_000_000)
+    second.t_s = first.t_s + 2.0  # the robot was away for two seconds
+    d = second.datagram()
+    reply = s.handle(d, ROBOT_AT, second.t_s)
+    assert s.stats.restarts == 1
+    assert parse_sen(reply).correction_deg == (0.0,) * 6  # from its new start, at rest
+    assert np.allclose(s.safety.q_start_rad, np.radians([10.0, -80.0, 80.0, 0.0, 40.0, 0.0]))

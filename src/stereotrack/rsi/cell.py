@@ -164,7 +164,9 @@ def run_cell(config: CellConfig,
             for role, (_proc, conn) in procs.items():
                 if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
                     raise StereotrackError(f"the emulated {role} did not start")
-            summary = server.run(on_start=go.set, on_live=live)
+            follower_proc = procs["follower"][0]
+            summary = server.run(on_start=go.set, on_live=live,
+                                 should_stop=lambda: not follower_proc.is_alive())
         finally:
             go.set()
             stop.set()

@@ -1,7 +1,7 @@
 """Runs an :class:`~stereotrack.rsi.emulated_robot.EmulatedRobot` on a fixed clock over UDP.
 
 Like the controller, the emulator is the UDP client: from an ephemeral port it sends one
-datagram per tick t_k = t_0 + k T to the PC and waits for the answer until the next tick
+datagram per tick t_k = t_0 + k T to the PC and waits for the answer one period from the send
 (answers arriving later, by the kernel's receive timestamp, are late: the robot counts them,
 even when the emulator process itself was scheduled too late to look). If the emulator wakes
 up more than a cycle late (its own scheduling, not the PC's fault), the missed ticks are
@@ -74,7 +74,7 @@ def run_emulator(
             t_send = time.perf_counter_ns()
             t_send_wall = time.time_ns()
             ep.send(data, target)
-            deadline = tick + T
+            deadline = t_send / 1e9 + T  # a full cycle from the send, however late we woke
             deadline_wall = t_send_wall + int((deadline - t_send / 1e9) * 1e9)
             while True:
                 remaining = deadline - time.perf_counter()

@@ -101,7 +101,7 @@ class RsiServer:
         self.session = session
         self.endpoint = endpoint
         self.options = options or ServerOptions()
-        self._t_last_rx = -math.inf
+        self._t_last_rx = time.perf_counter()
 
     def run(self, *, should_stop: Callable[[], bool] | None = None,
             on_live: Callable[[LiveFigures], None] | None = None,
@@ -128,6 +128,7 @@ class RsiServer:
         source = session.source
         period = session.period_s
         t_start = time.perf_counter()
+        self._t_last_rx = t_start
         if on_start is not None:
             on_start()
         next_check = t_start
@@ -148,6 +149,10 @@ class RsiServer:
                 if session.safety is None or now - t_finished >= opts.stop_grace_s or (
                         session.stop_sent and session.formatter.stop_tag and quiet):
                     break
+            elif session.stop_requested and now - self._t_last_rx > opts.stop_grace_s:
+                log.warning("stopping without a robot: it has been silent for %.1f s",
+                            now - self._t_last_rx)
+                break
             ready, _, _ = select.select(fds, [], [], opts.select_timeout_s)
             if fd in ready:
                 self._serve(opts.max_burst)

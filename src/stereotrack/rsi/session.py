@@ -59,6 +59,8 @@ class SessionConfig:
     mode: Mode = Mode.ABSOLUTE
     robot_address: str | None = None
     """Accept only this sender host (None: the first sender)."""
+    restart_after_s: float = 0.5
+    """A silence this long ends the robot's RSI session; the next datagram starts a new one."""
     pipeline: bool = True
     """Answer with the step computed after the previous answer (the controller runs between
     datagrams: a short reply path, one cycle more control delay); False: compute it from this
@@ -162,6 +164,8 @@ class FollowerSession:
 
     def _cycle(self, msg: RobDatagram, t_s: float) -> bytes:
         stats = self.stats
+        if self._t_last is not None and t_s - self._t_last > self.config.restart_after_s:
+            self._restart(t_s - self._t_last)
         event = self.link.update(msg.ipoc, msg.delay, t_s)
         if self._t_last is not None:
             stats.interval(int((t_s - self._t_last) * 1e9))
@@ -238,6 +242,20 @@ class FollowerSession:
         self._plan = step.q_dot_rad_s * (reading.scale * self.period_s)
 
     # -- helpers ---------------------------------------------------------------------------------
+    def _restart(self, silence_s: float) -> None:
+        """After a long silence the robot has left RSI (timeout, fault, new program): its
+        correction starts again from zero at a new start position."""
+        log.warning("robot silent for %.2f s: treating what follows as a new RSI session",
+                    silence_s)
+        self.stats.restarts += 1
+        self.safety = None
+        self.link = LinkMonitor(self.period_s)
+        self._plan = None
+        self._pending = None
+        self._t_last = None
+        if self.fault is not None and "faster" not in self.fault:
+            self.fault = None
+
     def _rounded_total(self, q_command_rad: np.ndarray) -> np.ndarray:
         return np.round(np.degrees(q_command_rad) - self._start_deg, self._decimals)
 

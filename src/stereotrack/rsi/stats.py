@@ -93,6 +93,8 @@ class StatsSummary:
     clamps: dict[str, int]
     watchdog_hold_cycles: int
     rollbacks: int
+    restarts: int = 0
+    """New RSI sessions after a long silence of the robot."""
     leader: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -121,7 +123,7 @@ class StatsSummary:
             f"{self.foreign_datagrams}, IPOC-only skipped {self.ipoc_only_skipped}, measured out "
             f"of range {self.measured_out_of_range}",
             f"safety clamps {dict(self.clamps) or 0}, watchdog hold cycles "
-            f"{self.watchdog_hold_cycles}, rollbacks {self.rollbacks}",
+            f"{self.watchdog_hold_cycles}, rollbacks {self.rollbacks}, restarts {self.restarts}",
         ]
         if self.leader:
             lines.append("leader: " + ", ".join(f"{k} {v}" for k, v in self.leader.items()))
@@ -149,6 +151,7 @@ class SessionStats:
         self.clamps: Counter[str] = Counter()
         self.watchdog_hold_cycles = 0
         self.rollbacks = 0
+        self.restarts = 0
         self._period_ns = int(self.period_s * 1e9)
 
     def reply(self, reply_ns: int, handler_ns: int, sendto_ns: int = 0) -> None:
@@ -184,5 +187,6 @@ class SessionStats:
             clamps=dict(self.clamps),
             watchdog_hold_cycles=self.watchdog_hold_cycles,
             rollbacks=self.rollbacks,
+            restarts=self.restarts,
             leader=dict(leader or {}),
         )
