@@ -14,8 +14,10 @@ PROGRESS_FROM_CYCLES = 20000
 
 
 def add_sim_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="approach", choices=("static", "approach", "tracking"),
-                   help="static target, the paper's approach (Fig. 4) or tracking (Fig. 5)")
+    p.add_argument("--scenario", default="approach",
+                   choices=("static", "approach", "tracking", "crossing"),
+                   help="static target, the paper's approach (Fig. 4) or tracking (Fig. 5), or "
+                   "crossing (the leader's arm sweeps through the follower)")
     p.add_argument("--task", default="stereographic", help="task parametrization (see `tasks`)")
     p.add_argument("--gain", type=float, default=4.0, metavar="1/s", help="Kp (default 4)")
     p.add_argument("--period-ms", type=float, default=12.0, help="control period (default 12)")
@@ -32,6 +34,8 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--estimator", default="none",
                    help="target estimate: none (the paper: delayed position, P = 0), exact "
                    "(oracle), or an installed estimator")
+    p.add_argument("--avoid", choices=("on", "off"), default="off",
+                   help="collision avoidance against the leader and the cell (default off)")
 
 
 def config_from_args(args: argparse.Namespace):  # noqa: ANN201
@@ -44,6 +48,7 @@ def config_from_args(args: argparse.Namespace):  # noqa: ANN201
         q0_deg=None if args.q0_deg is None else tuple(args.q0_deg),
         target_m=None if args.target_m is None else tuple(args.target_m),
         estimator=args.estimator, leader_speed_m_s=args.leader_speed,
+        avoid=args.avoid == "on",
     )
 
 

@@ -9,7 +9,10 @@ The pipeline of one run (all times t_k = k T, k = 0..K):
    and P = 0), ``kalman`` (:class:`~stereotrack.estimation.LeaderEstimator`, a
    constant-jerk Kalman filter predicting across the delay; its velocity goes into P, eq 19),
    or ``exact`` (an oracle: the true p and p_dot, for reference runs);
-4. the follower's closed loop (:mod:`follower`), then the angle error against the true p.
+4. the follower's closed loop (:mod:`follower`; with ``avoid``, its controller wrapped in
+   :class:`~stereotrack.collision.SafePointingController`, fed the leader's joints each cycle),
+   then the angle error against the true p and the clearance to the leader and the cell
+   (:mod:`stereotrack.collision.clearance`, with avoidance or without).
 
 Steps 1-3 do not depend on the follower, so they are computed for the whole run first.
 """
@@ -24,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from stereotrack.collision import SafePointingController, cell_collision_model, clearance_m
 from stereotrack.controller import ControlStatus, PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
@@ -117,6 +121,8 @@ class SimConfig:
     speed_limit_fraction: float = 1.0
     joint_weights: tuple[float, ...] | None = None
     extra_objectives: tuple = field(default=())
+    avoid: bool = False
+    """Collision avoidance (stereotrack.collision.SafePointingController) on the follower."""
 
     def __post_init__(self) -> None:
         scenario_defaults(self.scenario)
@@ -151,9 +157,11 @@ class SimResult(NamedTuple):
     angle_error_rad: np.ndarray
     """(K+1,) angle between view axis and true line of sight."""
     q_leader_rad: np.ndarray | None
-    """(K+1, n) leader joints, None when the target is a bare point."""
+    """(K+1, n) leader joints, None when the leader is not simulated (it rests at home)."""
     speed_limit_rad_s: np.ndarray
     wall_time_s: float
+    clearance_m: np.ndarray | None = None
+    """(K+1,) smallest follower-to-leader-or-cell distance (stereotrack.collision.clearance)."""
 
 
 def make_controller(robot: Robot, config: SimConfig) -> PointingController:
@@ -215,8 +223,10 @@ def simulate(
 ) -> SimResult:
     """Run one scenario; see the module docstring."""
     started = time.perf_counter()
-    cell = cell or paper_cell()
     defaults = scenario_defaults(config.scenario)
+    if cell is None:
+        cell = (paper_cell() if defaults.leader_base_m is None
+                else paper_cell(leader_base_m=defaults.leader_base_m))
     duration = config.duration_s if config.duration_s is not None else defaults.duration_s
     K = max(int(round(duration / config.period_s)), 1)
     t = np.arange(K + 1) * config.period_s
@@ -225,7 +235,7 @@ def simulate(
     q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
 
     q_leader = None
-    if defaults.uses_leader_arm and config.target_m is None:
+    if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
         q_home = np.radians(LEADER_HOME_DEG)
         r0 = leader.camera_pose(q_home)[0]
@@ -233,8 +243,9 @@ def simulate(
                                  config.leader_speed_m_s).sample(t)
         run = track_reference(leader, q_home, t, r, r_dot)
         p_true, v_true, q_leader = run.p_world_m, run.v_world_m_s, run.q_rad
-    else:
-        target = config.target_m if config.target_m is not None else DEFAULT_STATIC_TARGET_M
+    if q_leader is None or defaults.target_m is not None:
+        target = config.target_m if config.target_m is not None else (
+            defaults.target_m if defaults.target_m is not None else DEFAULT_STATIC_TARGET_M)
         target_arr = np.asarray(target, dtype=float)
         if target_arr.shape != (3,) or not np.all(np.isfinite(target_arr)):
             raise InvalidInputError("target_m", "3 finite coordinates", f"{target_arr.tolist()}")
@@ -250,12 +261,24 @@ def simulate(
     controller = make_controller(follower, config)
     if defaults.start_aligned:
         q0 = align(controller, q0, p_true[0])
+    try:  # capsules exist for the KR 16-2's links; another arm has no clearance without avoid
+        collision = cell_collision_model(follower, cell.leader)
+    except UnknownNameError:
+        if config.avoid:
+            raise
+        collision = None
+    if config.avoid:
+        leader_rows = None if q_leader is None else iter(q_leader[:K])
+        controller = SafePointingController(
+            controller, collision,
+            leader_source=None if leader_rows is None else leader_rows.__next__)
     run: FollowerRun = run_follower(controller, q0, p_ctrl[:K],
                                     None if v_ctrl is None else v_ctrl[:K], progress)
     theta = angle_errors_rad(follower, run.q_rad, p_true)
+    clearance = None if collision is None else clearance_m(collision, run.q_rad, q_leader)
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
-                     time.perf_counter() - started)
+                     time.perf_counter() - started, clearance)
 
 
 def summarize(result: SimResult) -> RunSummary:
@@ -280,4 +303,6 @@ def summarize(result: SimResult) -> RunSummary:
         max_joint_speed_ratio=float(ratio.max()) if ratio.size else 0.0,
         held_cycles=int(np.isin(result.status, held).sum()),
         wall_time_s=result.wall_time_s,
+        min_clearance_m=(None if result.clearance_m is None or not result.clearance_m.size
+                         else float(np.min(result.clearance_m))),
     )

@@ -34,6 +34,9 @@ class RunSummary:
     held_cycles: int
     """Cycles in which the controller held still (undefined task or no line of sight)."""
     wall_time_s: float
+    min_clearance_m: float | None = None
+    """Smallest distance between any follower link and any leader link or cell object over the
+    run (m; negative: penetration depth), from stereotrack.collision's capsules and cell file."""
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
