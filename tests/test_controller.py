@@ -17,10 +17,10 @@ from stereotrack import (
     PointingController,
     StereotrackError,
     TaskUndefinedError,
-    line_of_sight,
     load_robot,
     make_task,
 )
+from stereotrack.line_of_sight import line_of_sight
 from stereotrack.objectives import JointCentring, RollLock, StandOffBand
 
 ROBOT = load_robot("kr16_2")

@@ -17,8 +17,8 @@ from strategies import (
     wrist_singular_configs,
 )
 
-from stereotrack import StereotrackError, TargetAtCameraError, line_of_sight, load_robot
-from stereotrack.line_of_sight import MIN_DISTANCE_M, skew
+from stereotrack import StereotrackError, TargetAtCameraError, load_robot
+from stereotrack.line_of_sight import MIN_DISTANCE_M, line_of_sight, skew
 
 FAST = settings(max_examples=40, deadline=None)
 

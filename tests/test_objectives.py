@@ -11,7 +11,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from strategies import cases, joint_configs, log_uniform, vertical_view_configs
 
-from stereotrack import InvalidInputError, line_of_sight, load_robot
+from stereotrack import InvalidInputError, load_robot
+from stereotrack.line_of_sight import line_of_sight
 from stereotrack.objectives import (
     JointCentring,
     NullSpaceObjective,

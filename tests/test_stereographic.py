@@ -21,11 +21,10 @@ from stereotrack import (
     ControlStatus,
     PointingController,
     TaskUndefinedError,
-    line_of_sight,
     load_robot,
     make_task,
 )
-from stereotrack.line_of_sight import skew
+from stereotrack.line_of_sight import line_of_sight, skew
 from stereotrack.objectives import JointCentring
 from stereotrack.tasks.stereographic_factored import factored_tangent_matrix
 

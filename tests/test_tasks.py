@@ -28,10 +28,10 @@ from stereotrack import (
     PointingController,
     TaskUndefinedError,
     UnknownNameError,
-    line_of_sight,
     load_robot,
     make_task,
 )
+from stereotrack.line_of_sight import line_of_sight
 from stereotrack.tasks import pointing_angle_rad
 
 ROBOT = load_robot("kr16_2")

@@ -4,7 +4,8 @@ The stereographic view-direction task (paper, eq 14) with pseudoinverse redundan
 (eq 8), its alternatives, a leader-follower simulator and a KUKA RSI interface.
 
 The names below are re-exported lazily (PEP 562), so that ``import stereotrack.cli`` (and
-``stereotrack --help``) does not pay for numpy and Pinocchio.
+``stereotrack --help``) does not pay for numpy and Pinocchio. (The function
+``line_of_sight`` is not among them: ``stereotrack.line_of_sight`` is its module.)
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ _EXPORTS: dict[str, str] = {
     "TaskUndefinedError": "stereotrack.errors",
     "UnknownNameError": "stereotrack.errors",
     "LineOfSight": "stereotrack.line_of_sight",
-    "line_of_sight": "stereotrack.line_of_sight",
     "KNOWN_ROBOTS": "stereotrack.robot",
     "CameraState": "stereotrack.robot",
     "Robot": "stereotrack.robot",
@@ -51,7 +51,6 @@ __all__ = [
     "TaskTerms",
     "TaskUndefinedError",
     "UnknownNameError",
-    "line_of_sight",
     "load_robot",
     "make_task",
 ]
@@ -66,7 +65,7 @@ if TYPE_CHECKING:
         TaskUndefinedError,
         UnknownNameError,
     )
-    from stereotrack.line_of_sight import LineOfSight, line_of_sight
+    from stereotrack.line_of_sight import LineOfSight
     from stereotrack.robot import KNOWN_ROBOTS, CameraState, Robot, load_robot
     from stereotrack.tasks import TASKS, Task, TaskTerms, make_task
 
