@@ -25,6 +25,7 @@ the follower geometry's centre, and world +z if those coincide too. The distance
 from __future__ import annotations
 
 import operator
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -40,9 +41,12 @@ _UP = np.array([0.0, 0.0, 1.0])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (np.cross costs tens of microseconds per call on small vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    """Row-wise a x b for (k, 3) arrays (np.cross costs tens of microseconds per call here)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
 
 
 class PairDistance(NamedTuple):
@@ -102,25 +106,40 @@ class CellDistances:
 
     def pair(self, i: int, q_dot_leader_rad_s: np.ndarray | None = None) -> PairDistance:
         """Pair i's witness points, normal, distance Jacobian, obstacle rate (module docstring)."""
+        return self.pairs([i], q_dot_leader_rad_s)[0]
+
+    def pairs(self, indices: Sequence[int], q_dot_leader_rad_s: np.ndarray | None = None
+              ) -> list[PairDistance]:
+        """:meth:`pair` for several pairs at once (the Jacobian rows in one array operation)."""
         m = self.model
-        res = self._results[i]
-        d = float(res.min_distance)
-        a = np.array(res.getNearestPoint1())
-        b = np.array(res.getNearestPoint2())
-        if d > CONTACT_M:
-            ab = a - b
-            n = ab / max(float(np.sqrt(ab @ ab)), 1e-300)
-        else:
-            n = self._contact_normal(i, np.array(res.normal))
-        ja, jb = int(m.pair_joints[i, 0]), int(m.pair_joints[i, 1])
+        k = len(indices)
+        if k == 0:
+            return []
+        d = np.empty(k)
+        a = np.empty((k, 3))
+        b = np.empty((k, 3))
+        for j, i in enumerate(indices):
+            res = self._results[i]
+            d[j] = res.min_distance
+            a[j] = res.getNearestPoint1()
+            b[j] = res.getNearestPoint2()
+        gap = a - b
+        norm = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+        n = gap / np.maximum(norm, 1e-300)[:, None]
+        for j in np.flatnonzero(d <= CONTACT_M):
+            i = indices[j]
+            n[j] = self._contact_normal(i, np.array(self._results[i].normal))
+        idx = np.asarray(indices, dtype=int)
+        ja, jb = m.pair_joints[idx, 0], m.pair_joints[idx, 1]
         J = self._J
         nf = self._nf
         Jd = (n @ J[:3, :nf] + _cross(a, n) @ J[3:, :nf]) * self._support[ja, :nf]
-        rate = 0.0
-        if jb != 0 and q_dot_leader_rad_s is not None:
-            row = (n @ J[:3, nf:] + _cross(b, n) @ J[3:, nf:]) * self._support[jb, nf:]
-            rate = -float(row @ q_dot_leader_rad_s)
-        return PairDistance(i, d, a, b, n, Jd, rate)
+        rates = np.zeros(k)
+        if q_dot_leader_rad_s is not None and m.n_leader:
+            rows = (n @ J[:3, nf:] + _cross(b, n) @ J[3:, nf:]) * self._support[jb, nf:]
+            rates = -(rows @ q_dot_leader_rad_s) * (jb != 0)
+        return [PairDistance(int(idx[j]), float(d[j]), a[j], b[j], n[j], Jd[j], float(rates[j]))
+                for j in range(k)]
 
     def _contact_normal(self, i: int, coal_normal: np.ndarray) -> np.ndarray:
         # coal's normal points from object 1 (the follower) to object 2 (the obstacle)

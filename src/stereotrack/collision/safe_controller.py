@@ -249,7 +249,7 @@ class SafePointingController:
             return []
         near = near[np.argsort(d[near])][: s.max_pairs]
         q_dot_leader = self._q_dot_leader if self.collision.n_leader else None
-        return [self.distances.pair(int(i), q_dot_leader) for i in near]
+        return self.distances.pairs([int(i) for i in near], q_dot_leader)
 
     def _finish(self, mode: AvoidanceMode, active: int, enforced: int, violation: float,
                 contact: bool) -> None:
