@@ -97,3 +97,13 @@ def test_benchmark_function_reports_both_cycles():
     assert all(r.cycles > 0 for r in result.rows[:3])
     assert result.n_pairs > 100
     assert "median us" in format_bench(result)
+
+
+def test_report_section_agrees_and_names_the_figure(tmp_path):
+    from stereotrack.collision.report import section
+
+    s = section(tmp_path, "small")
+    assert s.agrees
+    assert s.figures and s.figures[0].exists()
+    assert s.numbers["min_clearance_on_m"] >= 0.10 > 0.02 > s.numbers["min_clearance_off_m"]
+    assert "priority-switched cycles" in s.to_markdown(tmp_path)

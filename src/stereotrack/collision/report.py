@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from stereotrack.collision.clearance import cell_collision_model
+from stereotrack.collision.clearance import cell_collision_model, min_clearance
 from stereotrack.collision.repulsion import AvoidanceSettings
 from stereotrack.collision.safe_controller import AvoidanceMode, SafePointingController
 
@@ -44,6 +44,8 @@ class CrossingRun(NamedTuple):
     switched: np.ndarray
     """(K,) True where the priority switched (all False with avoidance off)."""
     min_clearance_m: float
+    closest_pair: tuple[str, str]
+    """The geometry pair at the smallest clearance."""
     max_error_deg_after_settle: float | None
     final_error_deg: float
     wall_time_s: float
@@ -63,12 +65,18 @@ class CrossingComparison(NamedTuple):
                 and self.off.min_clearance_m < TARGETS.max_clearance_off_m)
 
 
-def _switched_cycles(result) -> np.ndarray:  # noqa: ANN001
-    from stereotrack.sim import make_controller, paper_cell
+def _cell(result):  # noqa: ANN001, ANN202
+    from stereotrack.sim import paper_cell
     from stereotrack.sim.scenarios import scenario_defaults
 
     base = scenario_defaults(result.config.scenario).leader_base_m
-    cell = paper_cell() if base is None else paper_cell(leader_base_m=base)
+    return paper_cell() if base is None else paper_cell(leader_base_m=base)
+
+
+def _switched_cycles(result) -> np.ndarray:  # noqa: ANN001
+    from stereotrack.sim import make_controller
+
+    cell = _cell(result)
     controller = SafePointingController(make_controller(cell.follower, result.config),
                                         cell_collision_model(cell.follower, cell.leader))
     K = result.q_dot_rad_s.shape[0]
@@ -89,10 +97,14 @@ def _run(avoid: bool, leader_speed_m_s: float) -> CrossingRun:
     summary = summarize(result)
     switched = (_switched_cycles(result) if avoid
                 else np.zeros(result.q_dot_rad_s.shape[0], dtype=bool))
+    cell = _cell(result)
+    closest = min_clearance(cell_collision_model(cell.follower, cell.leader), result.q_rad,
+                            result.q_leader_rad)
     return CrossingRun(avoid, result.t_s, result.clearance_m,
                        np.degrees(result.angle_error_rad), switched,
-                       float(summary.min_clearance_m), summary.max_error_deg_after_settle,
-                       summary.final_error_deg, summary.wall_time_s)
+                       float(summary.min_clearance_m), closest.pair,
+                       summary.max_error_deg_after_settle, summary.final_error_deg,
+                       summary.wall_time_s)
 
 
 def plot_crossing(on: CrossingRun, off: CrossingRun, settings: AvoidanceSettings,
@@ -152,17 +164,18 @@ def section(out_dir: Path, size: str = "full"):  # noqa: ANN201
     from stereotrack.report.section import Section, markdown_table
 
     c = crossing_comparison(out_dir)
-    rows = [(f"{'on' if r.avoid else 'off'}", r.min_clearance_m, r.max_error_deg_after_settle,
-             r.final_error_deg, int(r.switched.sum()), r.wall_time_s) for r in (c.on, c.off)]
+    rows = [(f"{'on' if r.avoid else 'off'}", r.min_clearance_m, " / ".join(r.closest_pair),
+             r.max_error_deg_after_settle, r.final_error_deg, int(r.switched.sum()),
+             r.wall_time_s) for r in (c.on, c.off)]
     measured = markdown_table(
-        ["avoidance", "min clearance [m]", "max error after settling [deg]", "final error [deg]",
-         "priority-switched cycles", "wall time [s]"], rows)
+        ["avoidance", "min clearance [m]", "closest pair", "max error after settling [deg]",
+         "final error [deg]", "priority-switched cycles", "wall time [s]"], rows)
     s = c.settings
     measured += (f"\n\nSettings: influence {s.influence_m} m, safety distance {s.safety_m} m, "
                  f"damper speed {s.damper_speed_m_s} m/s, null-space repulsion "
                  f"{s.repulsion_speed_m_s} m/s; scenario `crossing` (leader at 0.5 m/s peak).")
     return Section(
-        title="7. Collision avoidance in a shared cell (crossing)",
+        title="9. Collision avoidance in a shared cell (crossing)",
         claim="Null-space collision avoidance with joint-range weighting (the paper's closing "
               "section) keeps the follower clear of the leader and the cell: with avoidance the "
               f"clearance stays >= {TARGETS.min_clearance_on_m} m and the pointing error within "
@@ -173,8 +186,9 @@ def section(out_dir: Path, size: str = "full"):  # noqa: ANN201
         verdict=(f"with avoidance the clearance never fell below {c.on.min_clearance_m:.3f} m "
                  f"and the pointing error stayed below "
                  f"{c.on.max_error_deg_after_settle:.3f} deg; without it the clearance fell to "
-                 f"{c.off.min_clearance_m:.3f} m (negative: the leader's wrist inside the "
-                 "follower's camera capsule)." if c.meets_targets else
+                 f"{c.off.min_clearance_m:.3f} m between {c.off.closest_pair[0]} and "
+                 f"{c.off.closest_pair[1]} (negative: the capsules interpenetrate)."
+                 if c.meets_targets else
                  "a target was missed; see the table."),
         figures=() if c.figure is None else (c.figure,),
         numbers={"min_clearance_on_m": c.on.min_clearance_m,
