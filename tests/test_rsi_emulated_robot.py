@@ -166,3 +166,12 @@ def test_sweep_path_moves_the_setpoint_within_limits():
     assert emu.fault is None and 0.01 < emu.max_speed_ratio < 0.5
     d = parse_rob(emu.datagram())
     assert d.aspos_deg != (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
+
+
+def test_own_overruns_count_as_cycles_without_an_answer():
+    emu = emulated(servo_lag_s=0.0, accel_limit_per_s=None)
+    run_absolute(emu, lambda k: [0.1 * k] + [0.0] * 5, 3)
+    ipoc = emu.ipoc
+    emu.skip_cycles(3)
+    assert emu.overruns == 3 and emu.delay == 3 and emu.ipoc == ipoc + 3 * 4
+    assert math.degrees(emu.correction[0]) == pytest.approx(0.2)  # HOLDON: held

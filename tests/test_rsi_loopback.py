@@ -210,3 +210,40 @@ def test_demo_command_runs_the_cell(capsys, tmp_path):
     assert code in (0, 1)  # 1: a timing check failed on a loaded machine; figures still out
     assert "reply latency" in out and "follower: cycles" in out and "leader: cycles" in out
     assert '"checks"' in out_json.read_text()
+
+
+def test_sigint_brakes_and_sends_stop(tmp_path):
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind((LOCAL, 0))
+        port = probe.getsockname()[1]
+    cli = [sys.executable, "-m", "stereotrack.cli.main", "rsi"]
+    server = subprocess.Popen(cli + ["serve", "--listen", f"{LOCAL}:{port}", "--period-ms", "12",
+                                     "--target-m", "1.6", "0.5", "1.0", "--stop-element"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        for _ in range(200):  # wait until it listens
+            line = server.stderr.readline()
+            if "listening" in line or server.poll() is not None:
+                break
+        robot = subprocess.Popen(cli + ["emulate", "--target", f"{LOCAL}:{port}", "--cycle-ms",
+                                        "12", "--duration-s", "30", "--q0-deg", "0", "-90", "90",
+                                        "0", "45", "0", "--timeout-packets", "100000"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        time.sleep(2.5)
+        server.send_signal(signal.SIGINT)
+        server.communicate(timeout=30)
+        out, _ = robot.communicate(timeout=30)
+    finally:
+        for p in (server, locals().get("robot")):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()
+    report = json.loads(out)
+    assert server.returncode == 0
+    assert report["stop_reason"] == "stop_requested" and report["fault"] is None
+    assert report["max_speed_ratio"] <= 0.5 + 1e-6

@@ -68,6 +68,9 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="the robot's RSI ethernet XML (SENTYPE, correction tag, HOLDON, Stop)")
     s.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write the timing statistics as JSON")
+    s.add_argument("--stop-element", action="store_true",
+                   help="without --ethernet-config: the context has a Stop element (as KUKA's "
+                   "ROS 2 driver's does), sent as 1 after braking on SIGINT/SIGTERM")
     s.add_argument("--gain-per-s", type=float, default=2.0, help="task gain Kp [1/s]")
     s.add_argument("--speed-fraction", type=float, default=0.5,
                    help="application speed limit as a fraction of the robot's (default 0.5)")
@@ -160,7 +163,8 @@ def _serve(args: argparse.Namespace) -> int:
         mode=Mode(args.mode), period_s=args.period_ms / 1e3, robot=args.robot, task=args.task,
         target_m=None if args.target_m is None else tuple(args.target_m),
         leader_listen=args.leader_listen, target_udp=args.target_udp,
-        ethernet_config=args.ethernet_config, duration_s=args.duration_s,
+        ethernet_config=args.ethernet_config, stop_element=args.stop_element,
+        duration_s=args.duration_s,
         gain_per_s=args.gain_per_s, speed_fraction=args.speed_fraction,
         accel_per_s=args.accel_per_s, joint_margin_deg=args.joint_margin_deg,
         window_deg=args.correction_window_deg, stale_after_s=args.stale_after_s,

@@ -69,6 +69,8 @@ class CellReport:
                 self.server.reply_latency.p99_us < REPLY_P99_LIMIT_US,
             "no late packet counted by the robots":
                 len(robots) == 2 and all(r.late == 0 for r in robots),
+            "no late answer from the server (robot Delay less the emulators' own overruns)":
+                len(robots) == 2 and all(r.late - r.overruns == 0 for r in robots),
             "no command beyond the speed limits":
                 len(robots) == 2 and all(r.max_speed_ratio <= 1.0 for r in robots),
             "no robot fault": len(robots) == 2 and all(r.fault is None for r in robots),

@@ -142,7 +142,6 @@ class EmulatedRobot:
         self._answer_stop = False
         self._first_pending = config.first_ipoc_only
         self._in_cycle = False
-        self._skip_accel_check = 0
         self.delay = 0
         self.consecutive_late = 0
         self.max_consecutive_late = 0
@@ -249,15 +248,16 @@ class EmulatedRobot:
             self._stop("RSITimeout", None)
 
     def skip_cycles(self, n: int) -> None:
-        """The emulator itself missed ``n`` cycles (overrun): the clock and IPOC move on, the
-        command is held, nothing counts as late."""
-        self._skip_accel_check = n + 1
+        """The emulator itself missed ``n`` cycles (overrun of its own process): the clock and
+        IPOC move on and, as on a robot whose datagrams were lost, each counts as a cycle
+        without an answer (Delay, HOLDON); ``overruns`` tells them apart from the PC's."""
         for _ in range(n):
-            self.overruns += 1
-            self._advance()
-            self._check_and_move(self.q_set + self.correction, check_accel=False)
             if self.stopped:
                 return
+            self.overruns += 1
+            self._in_cycle = True
+            self._answer = None
+            self.end_cycle()
 
     # -- helpers ---------------------------------------------------------------------------------
     def _advance(self) -> None:
@@ -281,7 +281,7 @@ class EmulatedRobot:
             self._stop("fault", f"speed A{i + 1}: step {math.degrees(step[i]):.4f} deg per cycle "
                                 f"beyond {math.degrees(self._step_max[i]):.4f}")
             return
-        if self._accel_max is not None and check_accel and self._skip_accel_check <= 0:
+        if self._accel_max is not None and check_accel:
             a_ratio = np.abs(step - self.step) / self._accel_max
             self.max_accel_ratio = max(self.max_accel_ratio, float(a_ratio.max()))
             if np.any(a_ratio > 1.0 + 1e-6):
@@ -290,7 +290,6 @@ class EmulatedRobot:
                                     f"{math.degrees(step[i] - self.step[i]):.4f} deg beyond "
                                     f"{math.degrees(self._accel_max[i]):.4f}")
                 return
-        self._skip_accel_check -= 1
         self.step = step
         self.q_cmd = q_cmd
         self.q_act = self.q_act + self._alpha * (q_cmd - self.q_act)

@@ -5,7 +5,8 @@ datagram per tick t_k = t_0 + k T to the PC and waits for the answer one period 
 (answers arriving later, by the kernel's receive timestamp, are late: the robot counts them,
 even when the emulator process itself was scheduled too late to look). If the emulator wakes
 up more than a cycle late (its own scheduling, not the PC's fault), the missed ticks are
-skipped: IPOC moves on, nothing is counted as late, and ``overruns`` says how often.
+skipped as cycles whose datagram was lost: IPOC moves on, the robot counts them late (as a real
+one would count a lost datagram) and ``overruns`` says how many of the late ones were its own.
 """
 
 from __future__ import annotations

@@ -211,9 +211,11 @@ class FollowerSession:
         ak = total if self.config.mode is Mode.ABSOLUTE else total - self._total_deg
         self._total_deg = total
         if self.stop_requested and safety.at_rest:
-            if not self.stop_sent:
-                log.info("at rest: %s", "sending Stop" if self.formatter.stop_tag else
-                         "no Stop element configured; the robot will time out standing still")
+            if not self.stop_sent and self.formatter.stop_tag:
+                log.info("at rest: sending Stop")
+            elif not self.stop_sent:
+                log.warning("at rest; no Stop element in the RSI context: the robot will stop "
+                            "with RSITimeout, standing still")
             self.stop_sent = True
         self.last = CycleRecord(t_s, msg.ipoc, q, res.q_command_rad, res.clamped,
                                 self.watchdog.state, self._angle)
