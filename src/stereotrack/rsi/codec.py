@@ -132,19 +132,20 @@ def _attr_ci(element: ET.Element, name: str) -> str | None:
     return None
 
 
-def _number(text: str | None, where: str) -> float:
+def _number(text: str | None, tag: str, name: str) -> float:
     # float() alone would also take "nan", "inf", "1_000" and non-ASCII digits
     if text is None:
-        raise DatagramError("missing_value", f"expected a number for {where}, got none")
+        raise DatagramError("missing_value", f"expected a number for {tag}.{name}, got none")
     try:
         value = float(text)
     except ValueError:
         value = None
     if value is None or "_" in text or not text.isascii():
-        raise DatagramError("bad_number", f"expected a decimal number for {where}, got "
+        raise DatagramError("bad_number", f"expected a decimal number for {tag}.{name}, got "
                                           f"{text[:40]!r}")
     if not math.isfinite(value):  # nan, inf, 1e999
-        raise DatagramError("non_finite", f"expected a finite number for {where}, got {text!r}")
+        raise DatagramError("non_finite", f"expected a finite number for {tag}.{name}, got "
+                                          f"{text[:40]!r}")
     return value
 
 
@@ -156,7 +157,8 @@ def _integer(text: str | None, where: str) -> int:
 
 
 def _values(element: ET.Element, names: Sequence[str], tag: str) -> tuple[float, ...]:
-    return tuple(_number(element.get(n), f"{tag}.{n}") for n in names)
+    get = element.get
+    return tuple([_number(get(n), tag, n) for n in names])
 
 
 def _children(root: ET.Element, wanted: frozenset[str]) -> dict[str, ET.Element]:
