@@ -167,13 +167,25 @@ class SafetyLayer:
         self._hi_is_window = (win_hi < limits.upper_rad).tolist()
         self._vmax = limits.step_max_rad.tolist()
         self._delta = limits.step_change_max_rad.tolist()
+        # beyond this distance b(d) >= v_max T: no braking bound to compute
+        v, dl = limits.step_max_rad, limits.step_change_max_rad
+        self._far = (v + v * v / (2.0 * dl) + dl).tolist()
+        self._hi_kind = [Clamp.WINDOW if w else Clamp.RANGE for w in self._hi_is_window]
+        self._lo_kind = [Clamp.WINDOW if w else Clamp.RANGE for w in self._lo_is_window]
 
     def apply(self, q_desired_rad: np.ndarray) -> SafetyResult:
         """The clamped next command for a desired one (any values, NaN included)."""
+        return self._apply([float(v) for v in np.asarray(q_desired_rad, dtype=float).ravel()])
+
+    def apply_step(self, step_rad: list[float]) -> SafetyResult:
+        """:meth:`apply` for the desired command ``q_command + step`` (plain floats)."""
+        return self._apply([q + s for q, s in zip(self._q, step_rad, strict=False)]
+                           if len(step_rad) == len(self._q) else [math.nan])
+
+    def _apply(self, desired: list[float]) -> SafetyResult:
         # plain floats: on six joints this is several times faster than numpy
         q0 = self._q
         s0 = self._s
-        desired = [float(v) for v in np.asarray(q_desired_rad, dtype=float).ravel()]
         flags = Clamp.NONE
         if len(desired) != len(q0) or not all(math.isfinite(v) for v in desired):
             desired = q0
@@ -182,40 +194,61 @@ class SafetyLayer:
         s_new = []
         mask = 0
         sqrt = math.sqrt
-        for i, (qi, si, di) in enumerate(zip(q0, s0, desired, strict=True)):
+        for i in range(len(q0)):
+            qi = q0[i]
+            si = s0[i]
             delta = self._delta[i]
             vmax = self._vmax[i]
-            b_up = sqrt(delta * delta + 2.0 * delta * max(self._hi_l[i] - qi, 0.0)) - delta
-            b_dn = sqrt(delta * delta + 2.0 * delta * max(qi - self._lo_l[i], 0.0)) - delta
-            hi = min(vmax, si + delta, b_up)
-            lo = max(-vmax, si - delta, -b_dn)
+            # upper bound: speed, acceleration, braking before the boundary
+            hi = si + delta
+            hi_kind = Clamp.ACCEL
+            if hi >= vmax:
+                hi, hi_kind = vmax, Clamp.STEP
+            d = self._hi_l[i] - qi
+            if d < self._far[i]:
+                b = sqrt(delta * delta + 2.0 * delta * d) - delta if d > 0.0 else 0.0
+                if b < hi:
+                    hi, hi_kind = b, self._hi_kind[i]
+            lo = si - delta
+            lo_kind = Clamp.ACCEL
+            if lo <= -vmax:
+                lo, lo_kind = -vmax, Clamp.STEP
+            d = qi - self._lo_l[i]
+            if d < self._far[i]:
+                b = sqrt(delta * delta + 2.0 * delta * d) - delta if d > 0.0 else 0.0
+                if -b > lo:
+                    lo, lo_kind = -b, self._lo_kind[i]
             if lo > hi:  # only from rounding: brake as hard as allowed
-                lo = hi = min(max(0.0, si - delta, -vmax), si + delta, vmax)
-            want = di - qi
-            step = want
+                stop = 0.0 if si - delta <= 0.0 <= si + delta else (
+                    si - delta if si > 0.0 else si + delta)
+                lo = hi = min(max(stop, -vmax), vmax)
+            want = desired[i] - qi
             if want > hi:
                 step = hi
-                flags |= (Clamp.STEP if hi == vmax else Clamp.ACCEL if hi == si + delta
-                          else Clamp.WINDOW if self._hi_is_window[i] else Clamp.RANGE)
+                flags |= hi_kind
+                mask |= 1 << i
             elif want < lo:
                 step = lo
-                flags |= (Clamp.STEP if lo == -vmax else Clamp.ACCEL if lo == si - delta
-                          else Clamp.WINDOW if self._lo_is_window[i] else Clamp.RANGE)
-            if step != want:
+                flags |= lo_kind
                 mask |= 1 << i
+            else:
+                step = want
             q_new.append(qi + step)
             s_new.append(step)
         self._q = q_new
         self._s = s_new
-        q = np.array(q_new)
-        s = np.array(s_new)
         self._history.append(q_new)
-        return SafetyResult(q, s, flags, mask)
+        return SafetyResult(np.array(q_new), np.array(s_new), flags, mask)
 
     @property
     def q_command_rad(self) -> np.ndarray:
         """The last command."""
         return np.array(self._q)
+
+    @property
+    def q_command_list(self) -> list[float]:
+        """The last command as plain floats (do not modify)."""
+        return self._q
 
     @property
     def step_rad(self) -> np.ndarray:
@@ -224,7 +257,7 @@ class SafetyLayer:
 
     def hold(self) -> SafetyResult:
         """Come to rest where the command is (braking within the acceleration bound)."""
-        return self.apply(np.array(self._q))
+        return self._apply(self._q)
 
     def robot_held(self) -> None:
         """The robot kept its last command for a cycle (no answer reached it): its step was 0."""

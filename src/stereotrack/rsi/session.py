@@ -51,7 +51,7 @@ log = logging.getLogger(__name__)
 
 _PERIOD_TOO_SHORT = 0.7
 """Hold still when the robot's median cycle is below this fraction of the configured one."""
-_SETPOINT_MOVED_RAD = math.radians(0.01)
+_SETPOINT_MOVED_DEG = 0.01
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ class CycleRecord(NamedTuple):
 
     t_s: float
     ipoc: int
-    q_measured_rad: np.ndarray
-    q_command_rad: np.ndarray
+    q_measured_rad: tuple[float, ...]
+    q_command_rad: tuple[float, ...]
     clamped: Clamp
     watchdog: WatchdogState
     angle_error_rad: float
@@ -115,13 +115,14 @@ class FollowerSession:
         self.stop_sent = False
         self._decimals = formatter.decimals
         self._start_deg: np.ndarray | None = None
-        self._total_deg = np.zeros(self.robot.n_joints)
+        self._total_deg = [0.0] * self.robot.n_joints
+        self._start_deg_l: list[float] = []
         self._t_last: float | None = None
-        self._lo = self.robot.lower_rad - 1e-9
-        self._hi = self.robot.upper_rad + 1e-9
+        self._lo_l = (self.robot.lower_rad - 1e-9).tolist()
+        self._hi_l = (self.robot.upper_rad + 1e-9).tolist()
         self._log_counts: dict[str, int] = {}
-        self._pending: tuple[np.ndarray, float] | None = None
-        self._plan: np.ndarray | None = None
+        self._pending: tuple[list[float], float] | None = None
+        self._plan: list[float] | None = None
         self._angle = math.nan
 
     # -- control ---------------------------------------------------------------------------------
@@ -163,6 +164,7 @@ class FollowerSession:
         return self._cycle(msg, t_s)
 
     def _cycle(self, msg: RobDatagram, t_s: float) -> bytes:
+        # plain floats on the reply path: on six joints several times faster than numpy
         stats = self.stats
         if self._t_last is not None and t_s - self._t_last > self.config.restart_after_s:
             self._restart(t_s - self._t_last)
@@ -170,7 +172,7 @@ class FollowerSession:
         if self._t_last is not None:
             stats.interval(int((t_s - self._t_last) * 1e9))
         self._t_last = t_s
-        q = np.radians(msg.aipos_deg)
+        q = [math.radians(v) for v in msg.aipos_deg]
         safety = self.safety
         if safety is None:
             safety = self._start(msg)
@@ -180,14 +182,15 @@ class FollowerSession:
             unapplied = event.delay_rise - event.lost
             if unapplied > 0:
                 stats.rollbacks += safety.rollback(unapplied)
-                self._total_deg = self._rounded_total(safety.q_command_rad)
+                self._total_deg = self._rounded_total(safety.q_command_list)
                 self._log("rollback", "robot Delay rose by %d: it kept its previous command",
                           event.delay_rise)
             elif event.lost:
                 safety.robot_held()
         self._check_link(msg)
         hold = self.fault is not None or self.stop_requested
-        if q.shape != self._lo.shape or np.any((q < self._lo) | (q > self._hi)):
+        if len(q) != len(self._lo_l) or not all(
+                lo <= v <= hi for v, lo, hi in zip(q, self._lo_l, self._hi_l, strict=True)):
             stats.measured_out_of_range += 1
             self._log("measured", "measured position out of range: %s deg", msg.aipos_deg)
             hold = True
@@ -202,13 +205,17 @@ class FollowerSession:
                 stats.watchdog_hold_cycles += 1
             res = safety.hold()
         else:
-            res = safety.apply(safety.q_command_rad + plan)
+            res = safety.apply_step(plan)
         if res.clamped:
             for flag in Clamp:
                 if flag and flag in res.clamped:
                     stats.clamps[str(flag.name).lower()] += 1
-        total = self._rounded_total(res.q_command_rad)
-        ak = total if self.config.mode is Mode.ABSOLUTE else total - self._total_deg
+        command = safety.q_command_list
+        total = self._rounded_total(command)
+        if self.config.mode is Mode.ABSOLUTE:
+            ak = total
+        else:
+            ak = [a - b for a, b in zip(total, self._total_deg, strict=True)]
         self._total_deg = total
         if self.stop_requested and safety.at_rest:
             if not self.stop_sent and self.formatter.stop_tag:
@@ -217,9 +224,9 @@ class FollowerSession:
                 log.warning("at rest; no Stop element in the RSI context: the robot will stop "
                             "with RSITimeout, standing still")
             self.stop_sent = True
-        self.last = CycleRecord(t_s, msg.ipoc, q, res.q_command_rad, res.clamped,
+        self.last = CycleRecord(t_s, msg.ipoc, tuple(q), tuple(command), res.clamped,
                                 self.watchdog.state, self._angle)
-        return self.formatter.format(ak.tolist(), msg.ipoc, self.stop_sent)
+        return self.formatter.format(ak, msg.ipoc, self.stop_sent)
 
     def think(self) -> None:
         """Run the controller on the last measured position and the target: the step the next
@@ -228,7 +235,8 @@ class FollowerSession:
         if pending is None:
             return
         self._pending = None
-        q, t_s = pending
+        q_list, t_s = pending
+        q = np.array(q_list)
         reading = self.watchdog.update(t_s, self.source.age_s(t_s))
         target = self.source.position_at(t_s)
         if target is None or reading.scale <= 0.0:
@@ -241,7 +249,8 @@ class FollowerSession:
             self._plan = None
             return
         self._angle = step.angle_error_rad
-        self._plan = step.q_dot_rad_s * (reading.scale * self.period_s)
+        plan = (np.asarray(step.q_dot_rad_s, dtype=float) * (reading.scale * self.period_s))
+        self._plan = plan.tolist() if plan.shape == (len(q_list),) else None
 
     # -- helpers ---------------------------------------------------------------------------------
     def _restart(self, silence_s: float) -> None:
@@ -258,8 +267,10 @@ class FollowerSession:
         if self.fault is not None and "faster" not in self.fault:
             self.fault = None
 
-    def _rounded_total(self, q_command_rad: np.ndarray) -> np.ndarray:
-        return np.round(np.degrees(q_command_rad) - self._start_deg, self._decimals)
+    def _rounded_total(self, q_command_rad: list[float]) -> list[float]:
+        d = self._decimals
+        return [round(math.degrees(q) - s, d)
+                for q, s in zip(q_command_rad, self._start_deg_l, strict=True)]
 
     def _start(self, msg: RobDatagram) -> SafetyLayer | None:
         start_deg = msg.aspos_deg if msg.aspos_deg is not None else msg.aipos_deg
@@ -270,8 +281,9 @@ class FollowerSession:
             self._log("start", "cannot start: %s", exc)
             return None
         self._start_deg = np.array(start_deg, dtype=float)
+        self._start_deg_l = [float(v) for v in start_deg]
         self.safety = SafetyLayer(self.limits, q_start)
-        self._total_deg = np.zeros(self.robot.n_joints)
+        self._total_deg = [0.0] * self.robot.n_joints
         log.info("start position %s deg", np.round(self._start_deg, 3).tolist())
         return self.safety
 
@@ -282,9 +294,9 @@ class FollowerSession:
         if median is not None and median < _PERIOD_TOO_SHORT * self.period_s:
             self.fault = (f"the robot cycles every {median * 1e3:.1f} ms, faster than the "
                           f"configured {self.period_s * 1e3:.1f} ms: holding still")
-        elif msg.aspos_deg is not None and self._start_deg is not None and np.any(
-                np.abs(np.radians(np.subtract(msg.aspos_deg, self._start_deg)))
-                > _SETPOINT_MOVED_RAD):
+        elif msg.aspos_deg is not None and self._start_deg is not None and any(
+                abs(a - b) > _SETPOINT_MOVED_DEG
+                for a, b in zip(msg.aspos_deg, self._start_deg_l, strict=False)):
             self.fault = ("the robot's programmed position (ASPos) moved; the server needs a "
                           "standing RSI program: holding still")
         if self.fault is not None:
