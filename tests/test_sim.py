@@ -158,3 +158,21 @@ def test_static_target_at_camera_is_refused() -> None:
 def test_bad_configuration_is_refused(kwargs) -> None:
     with pytest.raises(st.StereotrackError):
         SimConfig(**kwargs)
+
+
+def test_compiled_leader_arm_matches_the_python_loop() -> None:
+    cell = paper_cell()
+    leader = cell.leader
+    q0 = np.radians([0.0, -90.0, 90.0, 0.0, 90.0, 0.0])
+    t = np.arange(0, 801) * 0.004
+    r, v = OperatorMotion(leader.camera_pose(q0)[0], seed=4, max_speed_m_s=0.5).sample(t)
+    ref = track_reference(leader, q0, t, r, v, compiled=False)
+    fast = track_reference(leader, q0, t, r, v, compiled=True)
+    for a, b in zip(ref, fast, strict=True):
+        assert np.max(np.abs(a - b)) < 1e-9
+
+
+def test_compiled_operator_motion_matches_its_python_loop() -> None:
+    m = OperatorMotion(np.array([2.0, 0.0, 1.4]), seed=9)
+    for a, b in zip(m._sample(T, compiled=True), m._sample(T, compiled=False), strict=True):
+        assert np.max(np.abs(a - b)) < 1e-12

@@ -41,7 +41,7 @@ def run(out_dir: Path, size: Size = "full") -> Section:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    duration = 30.0 if size == "full" else 6.0
+    duration = 30.0 if size == "full" else 8.0
     speeds = [0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5] if size == "full" else [0.1, 0.5]
     runs = {est: simulate(SimConfig(**DEFAULTS, estimator=est, duration_s=duration))
             for est in ("none", "kalman", "exact")}

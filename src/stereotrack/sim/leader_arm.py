@@ -42,11 +42,22 @@ def track_reference(
     *,
     gain_per_s: float = 20.0,
     centring_gain_per_s: float = 0.2,
+    compiled: bool = True,
 ) -> LeaderRun:
-    """Simulate the leader tracking r(t) at the sample times t_s (uniform steps)."""
+    """Simulate the leader tracking r(t) at the sample times t_s (uniform steps).
+
+    ``compiled`` runs the same loop compiled (:mod:`stereotrack.fast.leader_arm`); the Python
+    loop below is its reference.
+    """
+    q = leader.check_joints(q0_rad, "leader q0_rad").copy()
+    if compiled:
+        from stereotrack.fast.leader_arm import track_reference_fast
+
+        return LeaderRun(*track_reference_fast(
+            leader, q, t_s, r_world_m, r_dot_world_m_s, gain_per_s=gain_per_s,
+            centring_gain_per_s=centring_gain_per_s, damping=_DAMPING))
     K = t_s.size
     n = leader.n_joints
-    q = leader.check_joints(q0_rad, "leader q0_rad").copy()
     # work in the leader's base frame (no base transform per step), map back at the end
     R_wb, t_wb = leader.T_world_base[:3, :3], leader.T_world_base[:3, 3]
     arm = leader.placed(np.eye(4))

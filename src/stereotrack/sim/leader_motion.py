@@ -119,41 +119,27 @@ class OperatorMotion:
     """Natural frequency of the smoothing filter."""
 
     def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._sample(t_s, compiled=True)
+
+    def _sample(self, t_s: np.ndarray, compiled: bool) -> tuple[np.ndarray, np.ndarray]:
+        from stereotrack.fast.operator_motion import operator_kernel
+
         r0 = _point("r0_world_m", self.r0_world_m)
         if not (self.max_speed_m_s > 0 and np.isfinite(self.max_speed_m_s)):
             raise InvalidInputError("max_speed_m_s", "a finite speed > 0", f"{self.max_speed_m_s}")
+        lo, hi = self.hold_s
+        if not (0 < lo <= hi):
+            raise InvalidInputError("hold_s", "0 < min <= max", f"{self.hold_s}")
         rng = np.random.default_rng(self.seed)
-        box = np.asarray(self.box_half_m, dtype=float)
-        K = t_s.size
-        r = np.empty((K, 3))
-        v = np.empty((K, 3))
-        pos, vel, acc, jerk = r0.copy(), np.zeros(3), np.zeros(3), np.zeros(3)
-        setpoint = np.zeros(3)
-        next_change = 0.0
-        wn = 2.0 * np.pi * self.bandwidth_hz
-        for k in range(K):
-            t = t_s[k]
-            dt = t_s[k] - t_s[k - 1] if k else 0.0
-            if t >= next_change:
-                direction = rng.normal(size=3)
-                direction /= np.linalg.norm(direction)
-                setpoint = direction * self.max_speed_m_s * rng.uniform(0.3, 1.0)
-                next_change = t + rng.uniform(*self.hold_s)
-            # steer back inside the box: reverse the set-point's outward components, looking
-            # ahead by the filter's lag (about 3 / wn) so that the leader turns before the wall
-            offset = pos + (3.0 / wn) * vel - r0
-            out = np.abs(offset) > 0.8 * box
-            setpoint = np.where(out & (np.sign(setpoint) == np.sign(offset)), -setpoint, setpoint)
-            # critically damped third-order filter on the velocity:
-            # v''' = wn^3 (s - v) - 3 wn^2 v' - 3 wn v'', poles at -wn (triple)
-            if dt > 0:
-                snap = wn**3 * (setpoint - vel) - 3.0 * wn * wn * acc - 3.0 * wn * jerk
-                jerk = jerk + dt * snap
-                acc = acc + dt * jerk
-                vel = vel + dt * acc
-                speed = float(np.linalg.norm(vel))
-                if speed > self.max_speed_m_s:
-                    vel *= self.max_speed_m_s / speed
-                pos = pos + dt * vel
-            r[k], v[k] = pos, vel
+        span = float(t_s[-1] - t_s[0]) if t_s.size else 0.0
+        M = int(span / lo) + 2  # enough set-points for the whole run
+        direction = rng.normal(size=(M, 3))
+        direction /= np.linalg.norm(direction, axis=1)[:, None]
+        setpoints = direction * (self.max_speed_m_s * rng.uniform(0.3, 1.0, M))[:, None]
+        holds = rng.uniform(lo, hi, M)
+        r = np.empty((t_s.size, 3))
+        v = np.empty((t_s.size, 3))
+        fn = operator_kernel if compiled else operator_kernel.py_func
+        fn(np.ascontiguousarray(t_s, dtype=float), r0, np.asarray(self.box_half_m, dtype=float),
+           setpoints, holds, 2.0 * np.pi * self.bandwidth_hz, float(self.max_speed_m_s), r, v)
         return r, v

@@ -52,6 +52,9 @@ __all__ = [
     "summarize",
 ]
 
+CLEARANCE_SAMPLE_S = 0.02
+"""Clearance sampling interval of runs without avoidance (outside the crossing scenario)."""
+
 MIN_START_DISTANCE_M = 1e-3
 """A static target closer than this to the start camera position is refused."""
 
@@ -73,7 +76,7 @@ KALMAN_MODEL = "cj"
 """Motion model of the simulator's leader estimator: constant jerk (white snap), which matches a
 leader whose motion is jerk-limited (:class:`~stereotrack.sim.leader_motion.OperatorMotion`).
 On the tracking scenario's seeds 0-3 (36 ms delay, 0.5 mm noise) it gave maximum angle errors
-24-32 times lower than P = 0, against 18-23 times with the constant-acceleration model."""
+25-32 times lower than P = 0 (RMS 35-44 times); the constant-acceleration model gave 18-23."""
 
 
 def _estimate_kalman(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
@@ -161,7 +164,9 @@ class SimResult(NamedTuple):
     speed_limit_rad_s: np.ndarray
     wall_time_s: float
     clearance_m: np.ndarray | None = None
-    """(K+1,) smallest follower-to-leader-or-cell distance (stereotrack.collision.clearance)."""
+    """(K+1,) smallest follower-to-leader-or-cell distance (stereotrack.collision.clearance):
+    every cycle with avoidance on or in the crossing scenario, else every CLEARANCE_SAMPLE_S
+    (nan between samples)."""
 
 
 def make_controller(robot: Robot, config: SimConfig) -> PointingController:
@@ -272,10 +277,25 @@ def simulate(
         controller = SafePointingController(
             controller, collision,
             leader_source=None if leader_rows is None else leader_rows.__next__)
-    run: FollowerRun = run_follower(controller, q0, p_ctrl[:K],
-                                    None if v_ctrl is None else v_ctrl[:K], progress)
+    p_dot_ctrl = None if v_ctrl is None else v_ctrl[:K]
+    if config.avoid:
+        run: FollowerRun = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+    else:  # the compiled loop: the same cycle as run_follower (tested to 1e-9), ~50x faster
+        from stereotrack.fast.follower import run_follower_fast
+
+        fast = run_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+        run = FollowerRun(fast.q_rad, fast.q_dot_rad_s, fast.error, fast.status)
     theta = angle_errors_rad(follower, run.q_rad, p_true)
-    clearance = None if collision is None else clearance_m(collision, run.q_rad, q_leader)
+    clearance = None
+    if collision is not None:
+        # every cycle where clearance is the point (avoidance on, the crossing scenario);
+        # elsewhere every ~20 ms (coal costs ~50 us a sample), the rows between left nan
+        stride = (1 if config.avoid or config.scenario == "crossing"
+                  else max(1, int(round(CLEARANCE_SAMPLE_S / config.period_s))))
+        rows = np.unique(np.r_[np.arange(0, K + 1, stride), K])
+        clearance = np.full(K + 1, np.nan)
+        clearance[rows] = clearance_m(collision, run.q_rad[rows],
+                                      None if q_leader is None else q_leader[rows])
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
                      time.perf_counter() - started, clearance)
@@ -304,5 +324,5 @@ def summarize(result: SimResult) -> RunSummary:
         held_cycles=int(np.isin(result.status, held).sum()),
         wall_time_s=result.wall_time_s,
         min_clearance_m=(None if result.clearance_m is None or not result.clearance_m.size
-                         else float(np.min(result.clearance_m))),
+                         else float(np.nanmin(result.clearance_m))),
     )
