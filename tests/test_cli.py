@@ -121,3 +121,18 @@ def test_help_does_not_import_the_numeric_stack() -> None:
                          timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_simulate_view_serves_the_run(capsys) -> None:
+    pytest.importorskip("viser", reason="the 'view' extra is not installed")
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    args = ["simulate", "--scenario", "tracking", "--duration-s", "1", "--view", "--no-browser",
+            "--port", str(port), "--view-seconds", "2", "--json"]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["scenario"] == "tracking"  # stdout stays clean JSON
+    assert f"http://127.0.0.1:{port}/" in captured.err

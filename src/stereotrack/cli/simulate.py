@@ -59,6 +59,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_sim_arguments(p)
     p.add_argument("--out", type=Path, default=None, help="write run.csv and plots here")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--view", action="store_true",
+                   help="play the run back in the browser viewer (extra 'view'; Ctrl-C stops)")
+    p.add_argument("--port", type=int, default=8080, help="viewer port on 127.0.0.1 (--view)")
+    p.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
+    p.add_argument("--view-seconds", type=float, default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=run)
 
 
@@ -81,7 +86,22 @@ def run(args: argparse.Namespace) -> int:
     else:
         for key, value in summary.to_dict().items():
             print(f"{key:28s} {value if not isinstance(value, float) else f'{value:.6g}'}")
+    if args.view:
+        _view(result, args)
     return 0
+
+
+def _view(result, args: argparse.Namespace) -> None:  # noqa: ANN001
+    from stereotrack.sim import paper_cell
+    from stereotrack.sim.scenarios import scenario_defaults
+    from stereotrack.view import serve_run
+
+    base = scenario_defaults(result.config.scenario).leader_base_m
+    cell = paper_cell() if base is None else paper_cell(leader_base_m=base)
+    serve_run(result, cell=cell, port=args.port, open_browser=not args.no_browser,
+              max_wall_s=args.view_seconds,
+              announce=lambda url: print(f"stereotrack simulate: viewer at {url} (Ctrl-C stops)",
+                                         file=sys.stderr, flush=True))
 
 
 def write_outputs(result, summary, out: Path) -> None:  # noqa: ANN001

@@ -27,6 +27,7 @@ SECTIONS: tuple[str, ...] = (
     "projection_point",
     "roll_drift",
     "surface",
+    "collision",
     "mink_compare",
 )
 """Section modules of stereotrack.report, in report order (each has ``run(out_dir, size)``)."""
