@@ -17,7 +17,7 @@ import logging
 import math
 import multiprocessing as mp
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from stereotrack.errors import StereotrackError
@@ -61,6 +61,8 @@ class CellReport:
     leader: EmulatorReport | None
     angle_error_deg: tuple[tuple[float, float], ...]
     """(t [s], follower pointing error [deg]) once per live interval."""
+    machine: dict[str, float] = field(default_factory=dict)
+    """How busy the whole machine was during the run (all processes), and hypervisor steal."""
 
     def checks(self) -> dict[str, bool]:
         robots = [r for r in (self.follower, self.leader) if r is not None]
@@ -82,6 +84,7 @@ class CellReport:
                 "follower": None if self.follower is None else _report_dict(self.follower),
                 "leader": None if self.leader is None else _report_dict(self.leader),
                 "angle_error_deg": [list(x) for x in self.angle_error_deg],
+                "machine": dict(self.machine),
                 "checks": self.checks()}
 
     def format_text(self) -> str:
@@ -103,8 +106,35 @@ class CellReport:
             if half:
                 lines.append(f"follower pointing error, second half: mean {sum(half)/len(half):.2f}"
                              f" deg, max {max(half):.2f} deg")
+        if self.machine:
+            lines.append(f"machine during the run: CPU busy {self.machine['cpu_busy_fraction']:.0%}"
+                         f" (all processes, both cores), hypervisor steal "
+                         f"{self.machine['cpu_steal_fraction']:.2%}")
         lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in self.checks().items()]
         return "\n".join(lines)
+
+
+def _cpu_jiffies() -> tuple[int, int, int] | None:
+    """(busy, steal, total) CPU jiffies of the machine from /proc/stat (None off Linux)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)
+    steal = fields[7] if len(fields) > 7 else 0
+    total = sum(fields[:8])
+    return total - idle - steal, steal, total
+
+
+def _machine_load(before: tuple[int, int, int] | None,
+                 after: tuple[int, int, int] | None) -> dict[str, float]:
+    """Share of the machine's CPU time that was busy (anyone's) and stolen by the hypervisor."""
+    if before is None or after is None or after[2] <= before[2]:
+        return {}
+    total = after[2] - before[2]
+    return {"cpu_busy_fraction": round((after[0] - before[0]) / total, 3),
+            "cpu_steal_fraction": round((after[1] - before[1]) / total, 4)}
 
 
 def _report_dict(r: EmulatorReport) -> dict[str, Any]:
@@ -114,7 +144,8 @@ def _report_dict(r: EmulatorReport) -> dict[str, Any]:
 
 
 def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, stop: Any,
-                   conn: Any, max_duration_s: float, rt_priority: int | None) -> None:
+                   conn: Any, max_duration_s: float, rt_priority: int | None,
+                   phase_s: float) -> None:
     from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
 
     emulated = build_emulated_robot(config)
@@ -123,7 +154,7 @@ def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, sto
         conn.send(None)
         return
     conn.send(run_emulator(emulated, target, duration_s=max_duration_s, should_stop=stop.is_set,
-                           rt_priority=rt_priority))
+                           rt_priority=rt_priority, phase_s=phase_s))
 
 
 def run_cell(config: CellConfig,
@@ -155,11 +186,13 @@ def run_cell(config: CellConfig,
         targets = {"follower": server.endpoint.address,
                    "leader": server.session.source.endpoint.address}  # type: ignore[attr-defined]
         procs = {}
-        for role, cfg in (("follower", follower_cfg), ("leader", leader_cfg)):
+        # the leader's clock runs half a cycle after the follower's: two controllers do not
+        # share a clock, and datagrams arriving together would queue behind each other
+        for role, cfg, phase in (("follower", follower_cfg, 0.0), ("leader", leader_cfg, T / 2)):
             parent, child = ctx.Pipe()
             p = ctx.Process(target=_emulator_main, name=f"rsi-{role}", daemon=True,
                             args=(cfg, targets[role], go, stop, child,
-                                  config.duration_s + 30.0, config.rt_priority))
+                                  config.duration_s + 30.0, config.rt_priority, phase))
             p.start()
             procs[role] = (p, parent)
         try:
@@ -167,8 +200,10 @@ def run_cell(config: CellConfig,
                 if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
                     raise StereotrackError(f"the emulated {role} did not start")
             follower_proc = procs["follower"][0]
+            cpu_before = _cpu_jiffies()
             summary = server.run(on_start=go.set, on_live=live,
                                  should_stop=lambda: not follower_proc.is_alive())
+            cpu_after = _cpu_jiffies()
         finally:
             go.set()
             stop.set()
@@ -179,4 +214,5 @@ def run_cell(config: CellConfig,
             if p.is_alive():
                 p.terminate()
                 p.join(1.0)
-    return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace))
+    return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace),
+                      _machine_load(cpu_before, cpu_after))

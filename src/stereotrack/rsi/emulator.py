@@ -46,16 +46,18 @@ def run_emulator(
     should_stop: Callable[[], bool] | None = None,
     bind_host: str = "127.0.0.1",
     rt_priority: int | None = None,
+    phase_s: float = 0.0,
 ) -> EmulatorReport:
     """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
-    cycle) says so; returns the robot's report."""
+    cycle) says so; returns the robot's report. ``phase_s`` delays the first tick (two real
+    controllers do not share a clock)."""
     T = emulated.period_s
     rtt = SampleRing(1 << 20)
     with UdpEndpoint(bind_host, 0, timeout_s=T, timestamps=True) as ep, \
             realtime_priority(rt_priority):
         log.info("emulated robot at %s:%d -> %s:%d, %g ms cycle", *ep.address, *target,
                  T * 1e3)
-        t0 = time.perf_counter()
+        t0 = time.perf_counter() + phase_s
         k = 0
         while not emulated.stopped:
             if duration_s is not None and k * T >= duration_s:
