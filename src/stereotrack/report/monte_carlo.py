@@ -137,7 +137,8 @@ def run(out_dir: Path, size: Size = "full") -> Section:
             rows.append((name, label, *(f[o] for o in OUTCOMES)))
     stereo_on = on.outcome["stereographic"]
     stereo_off = off.outcome["stereographic"]
-    same = bool(np.array_equal(stereo_on == 0, stereo_off == 0))
+    lost = int(np.sum((stereo_off == 0) & (stereo_on != 0)))  # converged only without them
+    gained = int(np.sum((stereo_on == 0) & (stereo_off != 0)))
     stuck = int(np.sum(stereo_on != 0))
     behind = on.trials.initial_error_deg > 95.0
     wrong_ortho = float(np.mean(on.outcome["orthographic"][behind] == 1))
@@ -145,7 +146,7 @@ def run(out_dir: Path, size: Size = "full") -> Section:
     rate = (on.cycles + off.cycles) / (on.wall_time_s + off.wall_time_s)
     agrees = (on.fractions["stereographic"]["settled_wrong"] == 0.0
               and on.fractions["stereographic"]["undefined"] == 0.0
-              and on.fractions["stereographic"]["converged"] >= 0.99 and same
+              and on.fractions["stereographic"]["converged"] >= 0.99 and lost == 0
               and wrong_ortho > 0.95 and limits_ok)
     measured = (
         markdown_table(["task", "objectives", *OUTCOMES], rows)
@@ -161,10 +162,12 @@ def run(out_dir: Path, size: Size = "full") -> Section:
         "parametrization, which this local controller does not escape." if stuck else "")
     verdict = (
         f"the stereographic task never settles wrong and is never undefined; it converges in "
-        f"{on.fractions['stereographic']['converged']:.2%} of the trials, the same trials with "
-        f"the objectives on and off (strict priority: the null-space terms never cost a "
-        f"convergence).{trap} From starts beyond 95 deg the orthographic task settles 180 deg "
-        f"wrong in {wrong_ortho:.1%} of the trials, as Section III says."
+        f"{on.fractions['stereographic']['converged']:.2%} of the trials with the objectives on "
+        f"({off.fractions['stereographic']['converged']:.2%} off): every trial that converges "
+        f"without them converges with them ({lost} lost, {gained} gained: strict priority, the "
+        f"null-space terms never cost a convergence).{trap} From starts beyond 95 deg the "
+        f"orthographic task settles 180 deg wrong in {wrong_ortho:.1%} of the trials, as "
+        "Section III says."
     )
     return Section(
         title="3. Global behaviour of the parametrizations (Section III)",
@@ -177,7 +180,9 @@ def run(out_dir: Path, size: Size = "full") -> Section:
         verdict=verdict if agrees else "see the table: " + verdict,
         figures=(fig,),
         numbers={"fractions_on": on.fractions, "fractions_off": off.fractions,
-                 "same_converged_trials_on_off": same, "stereographic_not_converged": stuck,
+                 "convergences_lost_with_objectives": lost,
+                 "convergences_gained_with_objectives": gained,
+                 "stereographic_not_converged": stuck,
                  "cycles_per_s": rate},
     )
 
