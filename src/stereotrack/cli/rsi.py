@@ -95,6 +95,8 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="the leader's RSI ethernet XML (default: the follower's context)")
     s.add_argument("--rt-priority", type=int, default=None, metavar="N",
                    help="run with SCHED_FIFO real-time priority N (needs root/CAP_SYS_NICE)")
+    s.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
+                   help="poll instead of sleeping from MS before the next datagram is due")
     s.set_defaults(func=_serve)
 
 
@@ -152,6 +154,8 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
                    help="write every figure as JSON")
     p.add_argument("--rt-priority", type=int, default=None, metavar="N",
                    help="SCHED_FIFO priority N for the server and the emulated robots")
+    p.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
+                   help="the server polls instead of sleeping from MS before a datagram")
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -171,7 +175,8 @@ def _serve(args: argparse.Namespace) -> int:
         leader_robot=args.leader_robot, leader_base_xyz_m=tuple(args.leader_base_xyz_m),
         leader_base_rpy_deg=tuple(args.leader_base_rpy_deg),
         leader_point_m=tuple(args.leader_point_m), leader_address=args.leader_address,
-        leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority)
+        leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority,
+        poll_ahead_s=args.poll_ahead_ms / 1e3)
     with open_server(settings) as server:
         host, port = server.endpoint.address
         print(f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True)
@@ -196,7 +201,7 @@ def _emulate(args: argparse.Namespace) -> int:
                             first_ipoc_only=args.kr_c2_first_packet, path=args.path, **kwargs)
     emulated = build_emulated_robot(config, args.robot)
     report = run_emulator(emulated, args.target, duration_s=args.duration_s,
-                          rt_priority=args.rt_priority)
+                          rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
     d = asdict(report)
     d["rtt"] = None if report.rtt is None else report.rtt._asdict()
     print(json.dumps(d, indent=2))
@@ -222,7 +227,7 @@ def _run_cell(args: argparse.Namespace, live_every: int) -> int:
 
     config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
                         mode=Mode(args.mode), speed_fraction=args.speed_fraction,
-                        rt_priority=args.rt_priority)
+                        rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
     report = run_cell(config, on_live=live)
     print(report.format_text())
     if args.stats_json is not None:

@@ -51,6 +51,8 @@ class CellConfig:
     gain_per_s: float = 2.0
     rt_priority: int | None = None
     """SCHED_FIFO priority for the server and both emulated robots (None: ordinary)."""
+    poll_ahead_s: float = 0.0
+    """The server's polling before a datagram is due (see ServerOptions)."""
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,8 @@ def run_cell(config: CellConfig,
         period_s=T, stop_element=True, duration_s=config.duration_s,
         speed_fraction=config.speed_fraction, gain_per_s=config.gain_per_s,
         leader_base_xyz_m=config.leader_base_xyz_m,
-        leader_base_rpy_deg=config.leader_base_rpy_deg, rt_priority=config.rt_priority)
+        leader_base_rpy_deg=config.leader_base_rpy_deg, rt_priority=config.rt_priority,
+        poll_ahead_s=config.poll_ahead_s)
     follower_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=config.mode,
                                   q0_deg=config.follower_q0_deg, servo_lag_s=config.servo_lag_s)
     leader_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=Mode.ABSOLUTE,

@@ -70,6 +70,7 @@ class ServeSettings:
     leader_address: str | None = None
     leader_ethernet_config: Path | None = None
     rt_priority: int | None = None
+    poll_ahead_s: float = 0.0
 
 
 def T_from_xyz_rpy(xyz_m: tuple[float, ...], rpy_deg: tuple[float, ...]) -> np.ndarray:
@@ -154,7 +155,8 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
         log.info("serving %s:%d (%s, SENTYPE %s, %s)", *endpoint.address, settings.mode.value,
                  cfg.sentype, cfg.correction_tag)
         yield RsiServer(session, endpoint, ServerOptions(duration_s=settings.duration_s,
-                                                      rt_priority=settings.rt_priority))
+                                                      rt_priority=settings.rt_priority,
+                                                      poll_ahead_s=settings.poll_ahead_s))
 
 
 def _source(settings: ServeSettings, cfg: EthernetConfig, stack: ExitStack) -> TargetSource:

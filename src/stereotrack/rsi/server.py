@@ -5,6 +5,9 @@
     then poll the target source without blocking (a leader is answered there, zero correction)
     then run the controller for the next answer (FollowerSession.think)
 
+Shortly before the robot's next datagram is due the loop polls instead of sleeping
+(``poll_ahead_s``), so that the arrival does not have to wake a sleeping CPU.
+
 The follower's answer never waits on anything else: the target sockets are read only after it
 has been sent, without blocking, and the target is whatever arrived before. On SIGINT/SIGTERM
 (or ``duration_s``, or ``should_stop()``) the session brakes the robot to rest within the
@@ -50,6 +53,10 @@ class ServerOptions:
     """Datagrams answered per wake-up before the target is polled."""
     rt_priority: int | None = None
     """Run the loop with SCHED_FIFO at this priority (see :mod:`stereotrack.rsi.realtime`)."""
+    poll_ahead_s: float = 0.0
+    """Poll (instead of sleeping) from this long before the robot's next datagram is due to
+    twice as long after it; 0: always sleep in select. Costs about poll_ahead_s / period of a
+    CPU, more when datagrams come late; use it with ``rt_priority`` on a dedicated core."""
 
 
 class LiveFigures(NamedTuple):
@@ -153,7 +160,7 @@ class RsiServer:
                 log.warning("stopping without a robot: it has been silent for %.1f s",
                             now - self._t_last_rx)
                 break
-            ready, _, _ = select.select(fds, [], [], opts.select_timeout_s)
+            ready, _, _ = select.select(fds, [], [], self._timeout(now, period, opts))
             if fd in ready:
                 self._serve(opts.max_burst)
             source.poll(now)
@@ -162,6 +169,20 @@ class RsiServer:
                 next_live = now + live_interval_s
                 on_live(self._live(now - t_start, live_mark))
                 live_mark = session.stats.reply_ns.count
+
+    def _timeout(self, now: float, period: float, opts: ServerOptions) -> float:
+        """How long to wait: until ``poll_ahead_s`` before the robot's next datagram is due,
+        then not at all (polling) until a little after it, so the CPU is awake when it comes
+        (waking an idle CPU, above all a virtual one, costs a good part of a millisecond)."""
+        ahead = opts.poll_ahead_s
+        if ahead <= 0.0 or self.session.peer is None:
+            return opts.select_timeout_s
+        due = self._t_last_rx + period
+        if now < due - ahead:
+            return min(opts.select_timeout_s, due - ahead - now)
+        if now < due + 2.0 * ahead:
+            return 0.0
+        return min(opts.select_timeout_s, period / 4)
 
     def _serve(self, max_burst: int) -> None:
         session = self.session
@@ -172,6 +193,8 @@ class RsiServer:
             if r is None:
                 return
             t_s = time.perf_counter()
+            if r.t_kernel_ns is not None:  # the arrival, not when this process got to it
+                t_s -= max(0, time.time_ns() - r.t_kernel_ns) * 1e-9
             self._t_last_rx = t_s
             reply = session.handle(r.data, r.address, t_s)
             if reply is None:
