@@ -201,7 +201,7 @@ def _emulate(args: argparse.Namespace) -> int:
                             first_ipoc_only=args.kr_c2_first_packet, path=args.path, **kwargs)
     emulated = build_emulated_robot(config, args.robot)
     report = run_emulator(emulated, args.target, duration_s=args.duration_s,
-                          rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
+                          rt_priority=args.rt_priority)
     d = asdict(report)
     d["rtt"] = None if report.rtt is None else report.rtt._asdict()
     print(json.dumps(d, indent=2))
