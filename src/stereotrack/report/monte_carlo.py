@@ -12,7 +12,10 @@ the angle error theta at the end and the last cycle's status:
 * stuck: anything else (a joint-range trap, or too slow).
 
 Run with the null-space objectives off, and on (joint centring 0.2 1/s, stand-off band
-0.6-4 m), which strict priority must leave without effect on the outcome.
+0.6-4 m), which strict priority must leave without effect on the outcome. The trials the
+stereographic task does not converge on (objectives on) are run again on the reference path
+with the stall-recovery supervisor (:mod:`stereotrack.stall_recovery`) for
+``RECOVERY_STEPS`` cycles.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ OUTCOMES = ("converged", "settled_wrong", "stuck", "undefined")
 STEPS = 700
 CONVERGED_DEG = 0.5
 WRONG_DEG = 179.0
+RECOVERY_STEPS = 3000
 
 
 class CompareResult(NamedTuple):
@@ -93,6 +97,24 @@ def compare(
                          time.perf_counter() - started, trials * steps * len(names))
 
 
+def _with_stall_recovery(result: CompareResult, steps: int = RECOVERY_STEPS) -> np.ndarray:
+    """The stereographic outcomes with the non-converged trials re-run under the supervisor."""
+    from stereotrack.sim import run_follower
+    from stereotrack.stall_recovery import StallRecovery
+
+    robot = load_robot("kr16_2")
+    cfg = SimConfig(task="stereographic", joint_centring_gain_per_s=0.2, stand_off_m=(0.6, 4.0))
+    supervisor = StallRecovery(make_controller(robot, cfg))
+    outcome = result.outcome["stereographic"].copy()
+    for i in np.flatnonzero(outcome != OUTCOMES.index("converged")):
+        supervisor.reset()
+        p = result.trials.p_world_m[i]
+        run = run_follower(supervisor, result.trials.q0_rad[i], np.tile(p, (steps, 1)))
+        step = supervisor.controller.step_unchecked(run.q_rad[-1], p, None)
+        outcome[i] = _classify(np.array([step.angle_error_rad]), run.status[-1:])[0]
+    return outcome
+
+
 def _figure(result: CompareResult, path: Path) -> Path:
     import matplotlib
 
@@ -137,6 +159,11 @@ def run(out_dir: Path, size: Size = "full") -> Section:
             rows.append((name, label, *(f[o] for o in OUTCOMES)))
     stereo_on = on.outcome["stereographic"]
     stereo_off = off.outcome["stereographic"]
+    recovery = _with_stall_recovery(on)
+    after = max(k for k, row in enumerate(rows) if row[0] == "stereographic") + 1
+    rows.insert(after, ("stereographic + stall recovery", "on",
+                        *(float(np.mean(recovery == i)) for i in range(len(OUTCOMES)))))
+    recovered = int(np.sum((recovery == 0) & (stereo_on != 0)))
     lost = int(np.sum((stereo_off == 0) & (stereo_on != 0)))  # converged only without them
     gained = int(np.sum((stereo_on == 0) & (stereo_off != 0)))
     stuck = int(np.sum(stereo_on != 0))
@@ -159,7 +186,11 @@ def run(out_dir: Path, size: Size = "full") -> Section:
     trap = (
         f" The {stuck} others stop a few degrees short with joints at their range limits (A2, "
         "A3 and A5 in the cases examined): a trap of the joint range, not of the "
-        "parametrization, which this local controller does not escape." if stuck else "")
+        "parametrization, which this local controller does not escape. With the stall-"
+        "recovery supervisor (every joint to the middle of its range, pointing suspended, then "
+        f"back to the controller) {recovered} of the {stuck} converge within {RECOVERY_STEPS} "
+        f"cycles ({RECOVERY_STEPS * 0.012:.0f} s), at the price of a large transient error "
+        "while the arm moves." if stuck else "")
     verdict = (
         f"the stereographic task never settles wrong and is never undefined; it converges in "
         f"{on.fractions['stereographic']['converged']:.2%} of the trials with the objectives on "
@@ -183,6 +214,7 @@ def run(out_dir: Path, size: Size = "full") -> Section:
                  "convergences_lost_with_objectives": lost,
                  "convergences_gained_with_objectives": gained,
                  "stereographic_not_converged": stuck,
+                 "stereographic_recovered_with_stall_recovery": recovered,
                  "cycles_per_s": rate},
     )
 
