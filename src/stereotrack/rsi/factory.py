@@ -118,6 +118,7 @@ def _listen(settings: ServeSettings, cfg: EthernetConfig) -> tuple[str, int]:
 def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
     """Bind and assemble everything; all sockets are closed on exit."""
     from stereotrack.controller import PointingController
+    from stereotrack.fast import FastPointingController
     from stereotrack.robot import load_robot
     from stereotrack.rsi.udp import UdpEndpoint
     from stereotrack.tasks import make_task
@@ -134,9 +135,12 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
     robot = load_robot(settings.robot)
     T = settings.period_s
     margin = math.radians(settings.joint_margin_deg)
-    controller = PointingController(
+    reference = PointingController(
         robot, make_task(settings.task), gain_per_s=settings.gain_per_s, period_s=T,
         speed_limit_fraction=settings.speed_fraction, joint_margin_rad=margin + math.radians(0.5))
+    # the compiled cycle (~2 us instead of ~60-120 us; same joint speeds to 1e-9), compiled or
+    # loaded from the cache here, before the socket is bound
+    controller = FastPointingController.from_reference(reference)
     limits = SafetyLimits.for_robot(
         robot, T, speed_fraction=settings.speed_fraction,
         accel_rad_s2=settings.accel_per_s * robot.speed_limit_rad_s, joint_margin_rad=margin,
