@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 __all__ = ["register"]
@@ -134,6 +135,10 @@ def _register_demo(rsi: argparse._SubParsersAction) -> None:
                        description="Two emulated robots on loopback: a leader on a scripted "
                        "path and a follower keeping its camera on the leader's tool.")
     _cell_options(d, duration=20.0)
+    d.add_argument("--view", action="store_true",
+                   help="show the cell in the browser viewer (extra 'view')")
+    d.add_argument("--port", type=int, default=8080, help="viewer port on 127.0.0.1 (--view)")
+    d.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
     d.set_defaults(func=_demo)
 
 
@@ -211,28 +216,96 @@ def _emulate(args: argparse.Namespace) -> int:
 
 
 def _run_cell(args: argparse.Namespace, live_every: int) -> int:
-    import math
+    from contextlib import ExitStack
 
     from stereotrack.rsi.cell import CellConfig, run_cell
     from stereotrack.rsi.codec import Mode
     from stereotrack.rsi.server import LiveFigures
 
-    def live(f: LiveFigures) -> None:
-        if round(f.t_s) % live_every:
-            return
-        err = f"{f.angle_error_deg:6.2f}" if math.isfinite(f.angle_error_deg) else "   -  "
-        print(f"t {f.t_s:5.1f} s  reply p50 {f.reply_p50_us:4.0f} p99 {f.reply_p99_us:4.0f} "
-              f"max {f.reply_max_us:5.0f} us  Delay {f.robot_delay}  lost {f.lost}  "
-              f"clamps {f.clamps}  pointing error {err} deg  target {f.watchdog}", flush=True)
+    view = getattr(args, "view", False)
+    printed = [-1]
+    with ExitStack() as stack:
+        to_viewer = stack.enter_context(_viewer(args)) if view else None
 
-    config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
-                        mode=Mode(args.mode), speed_fraction=args.speed_fraction,
-                        rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
-    report = run_cell(config, on_live=live)
+        def live(f: LiveFigures) -> None:
+            if to_viewer is not None:
+                to_viewer(f)
+            second = int(f.t_s)
+            if second == printed[0] or second % live_every:
+                return
+            printed[0] = second
+            _print_live(f)
+
+        config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
+                            mode=Mode(args.mode), speed_fraction=args.speed_fraction,
+                            rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
+        report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0)
     print(report.format_text())
     if args.stats_json is not None:
         args.stats_json.write_text(json.dumps(report.to_dict(), indent=2))
     return 0 if all(report.checks().values()) else 1
+
+
+def _print_live(f) -> None:  # noqa: ANN001
+    import math
+
+    err = f"{f.angle_error_deg:6.2f}" if math.isfinite(f.angle_error_deg) else "   -  "
+    print(f"t {f.t_s:5.1f} s  reply p50 {f.reply_p50_us:4.0f} p99 {f.reply_p99_us:4.0f} "
+          f"max {f.reply_max_us:5.0f} us  Delay {f.robot_delay}  lost {f.lost}  "
+          f"clamps {f.clamps}  pointing error {err} deg  target {f.watchdog}", flush=True)
+
+
+@contextmanager
+def _viewer(args: argparse.Namespace):  # noqa: ANN202
+    """A viewer of the demo cell fed from its own thread (never from the server's loop, which
+    must answer every 4 ms: a camera frame takes ~10 ms to draw). Yields the live callback."""
+    import queue
+    import threading
+
+    import numpy as np
+
+    from stereotrack.robot import load_robot
+    from stereotrack.rsi.cell import CellConfig
+    from stereotrack.rsi.factory import T_from_xyz_rpy
+    from stereotrack.sim import Cell
+    from stereotrack.view import open_viewer
+
+    defaults = CellConfig()
+    cell = Cell(load_robot("kr16_2"), load_robot("kr16_2", T_world_base=T_from_xyz_rpy(
+        defaults.leader_base_xyz_m, defaults.leader_base_rpy_deg)))
+    frames: queue.Queue = queue.Queue(maxsize=1)
+    done = threading.Event()
+
+    def announce(url: str) -> None:
+        print(f"stereotrack rsi demo: viewer at {url}", file=sys.stderr, flush=True)
+
+    with open_viewer(cell, port=args.port, open_browser=not args.no_browser,
+                     announce=announce) as viewer:
+
+        def feed() -> None:
+            while not done.is_set():
+                try:
+                    f = frames.get(timeout=0.2)
+                except queue.Empty:
+                    continue
+                if f.q_follower_rad is None or f.p_target_world_m is None:
+                    continue
+                viewer.show(f.t_s, np.asarray(f.q_follower_rad), np.asarray(f.p_target_world_m),
+                            None if f.q_leader_rad is None else np.asarray(f.q_leader_rad))
+
+        thread = threading.Thread(target=feed, name="rsi-demo-viewer", daemon=True)
+        thread.start()
+
+        def put(f) -> None:  # noqa: ANN001
+            # the viewer is behind: drop this frame, keep the server's loop going
+            with suppress(queue.Full):
+                frames.put_nowait(f)
+
+        try:
+            yield put
+        finally:
+            done.set()
+            thread.join(timeout=2.0)
 
 
 def _demo(args: argparse.Namespace) -> int:

@@ -160,7 +160,8 @@ def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, sto
 
 
 def run_cell(config: CellConfig,
-             on_live: Callable[[LiveFigures], None] | None = None) -> CellReport:
+             on_live: Callable[[LiveFigures], None] | None = None,
+             live_interval_s: float = 1.0) -> CellReport:
     """Run the cell (module docstring) and return everything measured."""
     T = config.cycle_ms / 1e3
     settings = ServeSettings(
@@ -204,7 +205,7 @@ def run_cell(config: CellConfig,
                     raise StereotrackError(f"the emulated {role} did not start")
             follower_proc = procs["follower"][0]
             cpu_before = _cpu_jiffies()
-            summary = server.run(on_start=go.set, on_live=live,
+            summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
                                  should_stop=lambda: not follower_proc.is_alive())
             cpu_after = _cpu_jiffies()
         finally:

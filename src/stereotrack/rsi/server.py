@@ -73,6 +73,12 @@ class LiveFigures(NamedTuple):
     clamps: int
     angle_error_deg: float
     watchdog: str
+    q_follower_rad: tuple[float, ...] | None = None
+    """The follower's last measured joints (for a viewer)."""
+    p_target_world_m: tuple[float, ...] | None = None
+    """The leader's last end-effector position, when the target is the leader."""
+    q_leader_rad: tuple[float, ...] | None = None
+    """The leader's last measured joints, when the target is the leader."""
 
 
 @contextmanager
@@ -208,8 +214,13 @@ class RsiServer:
         s = self.session
         p = s.stats.reply_ns.percentiles(mark)
         last = s.last
+        samples = getattr(s.source, "samples", None)
+        leader = samples[-1] if samples else None
         return LiveFigures(
             t_s, s.stats.datagrams, p.p50_us, p.p99_us, p.max_us, s.link.delay_max,
             s.link.lost, sum(s.stats.rejected.values()), sum(s.stats.clamps.values()),
             math.degrees(last.angle_error_rad) if last is not None else math.nan,
-            last.watchdog.value if last is not None else "-")
+            last.watchdog.value if last is not None else "-",
+            last.q_measured_rad if last is not None else None,
+            tuple(leader.p_m) if leader is not None else None,
+            tuple(leader.q_rad) if leader is not None else None)
