@@ -201,7 +201,24 @@ def load_robot(
         path = Path(key)
         if not path.suffix == ".urdf" or not path.is_file():
             raise UnknownNameError("robot (name or .urdf file)", key, sorted(KNOWN_ROBOTS))
-        model = pin.buildModelFromUrdf(str(path))
+        _check_urdf_xml(path)
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except ValueError as exc:  # pinocchio's answer to a file it cannot parse
+            raise InvalidInputError("robot URDF", "a valid URDF model", f"{path}: {exc}") from None
         label = path.stem
     return Robot(model, camera_frame, camera_link=camera_link, T_link_camera=T_link_camera,
                  T_world_base=T_world_base, name=label)
+
+
+def _check_urdf_xml(path: Path) -> None:
+    """Refuse a file that is not XML with a <robot> root before urdfdom (which prints its own
+    parse errors to stderr) sees it."""
+    from xml.etree import ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError) as exc:
+        raise InvalidInputError("robot URDF", "a well-formed XML file", f"{path}: {exc}") from None
+    if root.tag != "robot":
+        raise InvalidInputError("robot URDF", "a <robot> root element", f"{path}: <{root.tag}>")

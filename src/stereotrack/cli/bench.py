@@ -24,6 +24,8 @@ import math
 import time
 from typing import TYPE_CHECKING, Any
 
+from stereotrack.cli.arguments import seed
+
 __all__ = ["register"]
 
 if TYPE_CHECKING:
@@ -44,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "throughput and the command's start-up time.")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--calls", type=int, default=100_000, help=argparse.SUPPRESS)
-    p.add_argument("--seed", type=int, default=0, help="seed of the random inputs (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the random inputs (default 0)")
     p.set_defaults(func=run)
 
 

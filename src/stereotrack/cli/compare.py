@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from stereotrack.cli.arguments import seed
+
 __all__ = ["register"]
 
 
@@ -13,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Fractions of seeded random trials that converge, settle "
                        "wrong, get stuck or hit an undefined point, per task.")
     p.add_argument("--trials", type=int, default=1000, help="trials per task (default 1000)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--tasks", nargs="+", default=None, help="default: every task")
     p.add_argument("--objectives", choices=("on", "off"), default="on",
                    help="null-space joint centring and stand-off band (default on)")

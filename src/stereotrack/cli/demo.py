@@ -32,12 +32,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from stereotrack.cli.arguments import output_dir
     from stereotrack.sim import SimConfig, simulate, summarize
     from stereotrack.sim.plots import plot_angle_error, plot_tracking
     from stereotrack.sim.record import write_csv
 
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out: Path = output_dir(args.out, "--out")
     rows = []
     approach_runs, labels = [], []
     for i, q0 in enumerate(APPROACH_STARTS_DEG):

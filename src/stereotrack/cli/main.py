@@ -53,13 +53,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     from stereotrack.errors import StereotrackError
 
+    command = " ".join(filter(None, (args.command, getattr(args, "rsi_command", None))))
     try:
         return int(args.func(args) or 0)
     except StereotrackError as exc:
-        print(f"stereotrack {args.command}: error: {exc}", file=sys.stderr)
+        print(f"stereotrack {command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"stereotrack {args.command}: interrupted", file=sys.stderr)
+        print(f"stereotrack {command}: interrupted", file=sys.stderr)
         return 130
 
 

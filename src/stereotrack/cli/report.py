@@ -21,6 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from stereotrack.cli.arguments import output_dir
     from stereotrack.errors import UnknownNameError
     from stereotrack.report import SECTIONS, build_report
 
@@ -28,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
         for name in args.only:
             if name not in SECTIONS:
                 raise UnknownNameError("report section", name, list(SECTIONS))
+    output_dir(args.out, "--out")
 
     def progress(name: str, seconds: float) -> None:
         print(f"report: section {name} done in {seconds:.1f} s", file=sys.stderr)

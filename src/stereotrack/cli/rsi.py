@@ -164,8 +164,12 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from stereotrack.cli.arguments import output_file
     from stereotrack.rsi.codec import Mode
     from stereotrack.rsi.factory import ServeSettings, open_server
+
+    if args.stats_json is not None:
+        output_file(args.stats_json, "--stats-json")
 
     settings = ServeSettings(
         listen=args.listen, robot_address=args.robot_address, sentype=args.sentype,
@@ -195,10 +199,13 @@ def _serve(args: argparse.Namespace) -> int:
 def _emulate(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
+    from stereotrack.cli.arguments import output_file
     from stereotrack.rsi.codec import Mode
     from stereotrack.rsi.emulated_robot import EmulatorConfig
     from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
 
+    if args.report_json is not None:
+        output_file(args.report_json, "--report-json")
     kwargs = {} if args.q0_deg is None else {"q0_deg": tuple(args.q0_deg)}
     config = EmulatorConfig(cycle_ms=args.cycle_ms, mode=Mode(args.mode), sentype=args.sentype,
                             servo_lag_s=args.servo_lag_ms / 1e3,
@@ -218,10 +225,13 @@ def _emulate(args: argparse.Namespace) -> int:
 def _run_cell(args: argparse.Namespace, live_every: int) -> int:
     from contextlib import ExitStack
 
+    from stereotrack.cli.arguments import output_file
     from stereotrack.rsi.cell import CellConfig, run_cell
     from stereotrack.rsi.codec import Mode
     from stereotrack.rsi.server import LiveFigures
 
+    if args.stats_json is not None:
+        output_file(args.stats_json, "--stats-json")
     view = getattr(args, "view", False)
     printed = [-1]
     with ExitStack() as stack:

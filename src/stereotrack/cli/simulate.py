@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from stereotrack.cli.arguments import output_dir, seed
+
 __all__ = ["add_sim_arguments", "config_from_args", "register"]
 
 PROGRESS_FROM_CYCLES = 20000
@@ -24,7 +26,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delay-ms", type=float, default=0.0, help="measurement delay (default 0)")
     p.add_argument("--noise-mm", type=float, default=0.0, help="measurement noise, 1 sigma")
     p.add_argument("--duration-s", type=float, default=None, help="default: the scenario's")
-    p.add_argument("--seed", type=int, default=0, help="seed of the leader motion and noise")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the leader motion and noise")
     p.add_argument("--q0-deg", type=float, nargs="+", default=None, metavar="A",
                    help="follower start joints in degrees")
     p.add_argument("--target-m", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
@@ -76,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
     from stereotrack.sim import simulate, summarize
 
     config = config_from_args(args)
+    if args.out is not None:
+        output_dir(args.out, "--out")
     cycles = (config.duration_s or 0.0) / config.period_s
     result = simulate(config, progress=_progress if cycles >= PROGRESS_FROM_CYCLES else None)
     summary = summarize(result)

@@ -16,6 +16,8 @@ import json
 import math
 from typing import TYPE_CHECKING
 
+from stereotrack.cli.arguments import seed
+
 if TYPE_CHECKING:
     from stereotrack.robot import Robot
 
@@ -33,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                       help="joint values A1..A6 in degrees")
     what.add_argument("--search", type=int, metavar="N",
                       help="search N seeded random configurations and list what is found")
-    p.add_argument("--seed", type=int, default=0, help="seed of --search (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of --search (default 0)")
     p.add_argument("--robot", default="kr16_2", help="robot name or URDF path (default kr16_2)")
     p.add_argument("--rank-tol", type=float, default=None,
                    help="relative singular-value tolerance for rank J (default 1e-8)")

@@ -73,10 +73,18 @@ def _announce(url: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import math
+
+    from stereotrack.cli.arguments import output_dir
     from stereotrack.cli.simulate import config_from_args
+    from stereotrack.errors import InvalidInputError
     from stereotrack.view import PinholeCamera, serve_live
 
     config = config_from_args(args)
+    if not (math.isfinite(args.speed) and args.speed > 0):
+        raise InvalidInputError("--speed", "a finite speed > 0 m/s", f"{args.speed}")
+    if args.record is not None:
+        output_dir(args.record, "--record")
     camera = PinholeCamera(width_px=args.image_size[0], height_px=args.image_size[1],
                            fov_deg=args.fov_deg)
     device = _device(args)

@@ -193,6 +193,12 @@ class SafePointingController:
         if q.shape != (self.collision.n_leader,) or not np.all(np.isfinite(q)):
             raise InvalidInputError("q_leader_rad", f"{self.collision.n_leader} finite values",
                                     f"shape {q.shape}")
+        if q_dot_leader_rad_s is not None:
+            q_dot = np.asarray(q_dot_leader_rad_s, dtype=float)
+            if q_dot.shape != q.shape or not np.all(np.isfinite(q_dot)):
+                raise InvalidInputError("q_dot_leader_rad_s", f"{q.shape[0]} finite values",
+                                        f"{q_dot.tolist()}")
+            q_dot_leader_rad_s = q_dot
         self._set_leader(q, q_dot_leader_rad_s)
 
     def _set_leader(self, q: np.ndarray, q_dot: np.ndarray | None) -> None:

@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from stereotrack.errors import StereotrackError
+from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.rsi.codec import Mode
 from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
 from stereotrack.rsi.factory import ServeSettings, open_server
@@ -53,6 +53,15 @@ class CellConfig:
     """SCHED_FIFO priority for the server and both emulated robots (None: ordinary)."""
     poll_ahead_s: float = 0.0
     """The server's polling before a datagram is due (see ServerOptions)."""
+
+    def __post_init__(self) -> None:  # before any process starts
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise InvalidInputError("duration_s", "a finite duration > 0 s", f"{self.duration_s}")
+        if not (math.isfinite(self.poll_ahead_s) and self.poll_ahead_s >= 0):
+            raise InvalidInputError("poll_ahead_s", "a finite time >= 0 s", f"{self.poll_ahead_s}")
+        if self.rt_priority is not None and not (isinstance(self.rt_priority, int)
+                                                 and 1 <= self.rt_priority <= 99):
+            raise InvalidInputError("rt priority", "an integer 1..99", repr(self.rt_priority))
 
 
 @dataclass(frozen=True)

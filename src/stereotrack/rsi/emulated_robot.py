@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from stereotrack.errors import InvalidInputError
 from stereotrack.robot import Robot
 from stereotrack.rsi.codec import (
     Mode,
@@ -79,6 +80,13 @@ class EmulatorConfig:
     newline: bool = True
     path: str = "still"
     path_period_s: float = 8.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.servo_lag_s) and self.servo_lag_s >= 0):
+            raise InvalidInputError("servo_lag_s", "a finite time >= 0 s", f"{self.servo_lag_s}")
+        if self.timeout_packets is not None and self.timeout_packets < 1:
+            raise InvalidInputError("timeout_packets", "at least 1 (or none)",
+                                    f"{self.timeout_packets}")
 
     @property
     def period_s(self) -> float:

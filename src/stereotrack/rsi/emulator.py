@@ -12,9 +12,11 @@ one would count a lost datagram) and ``overruns`` says how many of the late ones
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 
+from stereotrack.errors import InvalidInputError
 from stereotrack.rsi.emulated_robot import EmulatedRobot, EmulatorConfig, EmulatorReport
 from stereotrack.rsi.realtime import realtime_priority
 from stereotrack.rsi.stats import SampleRing
@@ -51,6 +53,10 @@ def run_emulator(
     """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
     cycle) says so; returns the robot's report. ``phase_s`` delays the first tick (two real
     controllers do not share a clock)."""
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise InvalidInputError("duration_s", "a finite duration > 0 s (or none)", f"{duration_s}")
+    if target[1] == 0:
+        raise InvalidInputError("target", "the server's port (1..65535)", f"{target[0]}:0")
     T = emulated.period_s
     rtt = SampleRing(1 << 20)
     with UdpEndpoint(bind_host, 0, timeout_s=T, timestamps=True) as ep, \

@@ -103,6 +103,18 @@ def resolve_context(config_path: Path | None, mode: Mode, sentype: str | None,
     return cfg
 
 
+def _check_ipv4(name: str, host: str) -> None:
+    """Sender filters compare the datagram's source address as text: a dotted IPv4 address."""
+    import ipaddress
+
+    try:
+        ok = str(ipaddress.IPv4Address(host)) == host
+    except ValueError:
+        ok = False
+    if not ok:
+        raise InvalidInputError(name, "a dotted IPv4 address such as 192.168.1.2", repr(host))
+
+
 def _listen(settings: ServeSettings, cfg: EthernetConfig) -> tuple[str, int]:
     if settings.listen is not None:
         if settings.ethernet_config is not None and settings.listen[1] != cfg.port:
@@ -128,6 +140,12 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
     if sum(sources) != 1:
         raise InvalidInputError("target", "exactly one of --target-m, --leader-listen, "
                                 "--target-udp", f"{sum(sources)}")
+    options = ServerOptions(duration_s=settings.duration_s, rt_priority=settings.rt_priority,
+                            poll_ahead_s=settings.poll_ahead_s)
+    for name, host in (("robot address", settings.robot_address),
+                       ("leader address", settings.leader_address)):
+        if host is not None:
+            _check_ipv4(name, host)
     cfg = resolve_context(settings.ethernet_config, settings.mode, settings.sentype,
                           settings.stop_element)
     formatter = SenFormatter(cfg.sentype, cfg.correction_tag, decimals=settings.decimals,
@@ -158,9 +176,7 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
             stats=SessionStats(T))
         log.info("serving %s:%d (%s, SENTYPE %s, %s)", *endpoint.address, settings.mode.value,
                  cfg.sentype, cfg.correction_tag)
-        yield RsiServer(session, endpoint, ServerOptions(duration_s=settings.duration_s,
-                                                      rt_priority=settings.rt_priority,
-                                                      poll_ahead_s=settings.poll_ahead_s))
+        yield RsiServer(session, endpoint, options)
 
 
 def _source(settings: ServeSettings, cfg: EthernetConfig, stack: ExitStack) -> TargetSource:

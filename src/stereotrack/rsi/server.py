@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from types import FrameType
 from typing import NamedTuple
 
+from stereotrack.errors import InvalidInputError
 from stereotrack.rsi.realtime import realtime_priority
 from stereotrack.rsi.session import FollowerSession
 from stereotrack.rsi.stats import StatsSummary
@@ -57,6 +58,14 @@ class ServerOptions:
     """Poll (instead of sleeping) from this long before the robot's next datagram is due to
     twice as long after it; 0: always sleep in select. Costs about poll_ahead_s / period of a
     CPU, more when datagrams come late; use it with ``rt_priority`` on a dedicated core."""
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None and not (math.isfinite(self.duration_s)
+                                                and self.duration_s > 0):
+            raise InvalidInputError("duration_s", "a finite duration > 0 s (or none)",
+                                    f"{self.duration_s}")
+        if not (math.isfinite(self.poll_ahead_s) and self.poll_ahead_s >= 0):
+            raise InvalidInputError("poll_ahead_s", "a finite time >= 0 s", f"{self.poll_ahead_s}")
 
 
 class LiveFigures(NamedTuple):

@@ -11,6 +11,7 @@ catch up) and ``late_restarts`` counts it. The page's Pause and Restart buttons 
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from typing import Protocol
@@ -78,6 +79,9 @@ class ViewerSession:
 
     def run(self, stop: threading.Event | None = None, max_wall_s: float | None = None) -> None:
         """Step until the source finishes (without loop), ``stop`` is set, or max_wall_s."""
+        if max_wall_s is not None and not (math.isfinite(max_wall_s) and max_wall_s > 0):
+            raise InvalidInputError("max_wall_s", "a finite time > 0 s (or none)",
+                                    f"{max_wall_s}")
         stop = stop or threading.Event()
         started = time.perf_counter()
         dt = self.source.period_s / self.realtime_factor

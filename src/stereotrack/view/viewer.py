@@ -24,6 +24,7 @@ from types import TracebackType
 
 import numpy as np
 
+from stereotrack.errors import InvalidInputError
 from stereotrack.sim.cell import Cell, paper_cell
 from stereotrack.view.camera_image import CameraImageRenderer
 from stereotrack.view.extras import require
@@ -69,6 +70,8 @@ class CellViewer:
                  camera: PinholeCamera | None = None, publish_hz: float = 30.0,
                  image_hz: float = 10.0, history_s: float = 10.0,
                  title: str = "stereotrack") -> None:
+        if not (isinstance(port, int) and 0 <= port <= 65535):  # viser would hang on it
+            raise InvalidInputError("port", "a TCP port 0..65535 (0: any free port)", f"{port}")
         viser = require("viser", "view", "the viewer")
         self.cell = cell or paper_cell()
         self.camera = camera or PinholeCamera()
