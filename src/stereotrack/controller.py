@@ -36,7 +36,7 @@ from stereotrack.robot import Robot
 from stereotrack.secondary import SecondaryTask, secondary_terms, solve_secondary
 from stereotrack.tasks.base import Task, pointing_angle_rad
 
-__all__ = ["ControlStatus", "ControlStep", "PointingController"]
+__all__ = ["ControlStatus", "ControlStep", "PointingController", "validated_step_inputs"]
 
 
 class ControlStatus(StrEnum):
@@ -76,6 +76,20 @@ def _vector(name: str, v: np.ndarray | Sequence[float] | None, n: int) -> np.nda
     if not np.all(np.isfinite(a)):
         raise InvalidInputError(name, "finite values", f"{a.tolist()}")
     return a
+
+
+def validated_step_inputs(
+    robot: Robot,
+    q_rad: np.ndarray | Sequence[float],
+    p_world_m: np.ndarray | Sequence[float],
+    p_dot_world_m_s: np.ndarray | Sequence[float] | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The boundary check of every controller's ``step``: q of shape (n,), finite, in range
+    (JointLimitError otherwise); p and p_dot of shape (3,), finite (InvalidInputError)."""
+    q = robot.check_joints(np.asarray(q_rad, dtype=float))
+    p = _vector("p_world_m", p_world_m, 3)
+    p_dot = None if p_dot_world_m_s is None else _vector("p_dot_world_m_s", p_dot_world_m_s, 3)
+    return q, p, p_dot
 
 
 class PointingController:
@@ -151,10 +165,8 @@ class PointingController:
         p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
     ) -> ControlStep:
         """One control cycle from the measured q and the target (validated)."""
-        q = self.robot.check_joints(np.asarray(q_rad, dtype=float))
-        p = _vector("p_world_m", p_world_m, 3)
-        p_dot = None if p_dot_world_m_s is None else _vector("p_dot_world_m_s", p_dot_world_m_s, 3)
-        return self.step_unchecked(q, p, p_dot)
+        return self.step_unchecked(*validated_step_inputs(self.robot, q_rad, p_world_m,
+                                                          p_dot_world_m_s))
 
     # -- hot path ------------------------------------------------------------------------------
     def step_unchecked(

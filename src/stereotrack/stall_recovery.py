@@ -66,7 +66,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from stereotrack.controller import ControlStatus, ControlStep, PointingController
+from stereotrack.controller import (
+    ControlStatus,
+    ControlStep,
+    PointingController,
+    validated_step_inputs,
+)
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.line_of_sight import line_of_sight
 from stereotrack.robot import Robot
@@ -88,15 +93,6 @@ class RecoveryState(NamedTuple):
     """Recoveries started since the last :meth:`StallRecovery.reset`."""
     stall_cycles: tuple[int, ...]
     """Cycle (counted from the reset) at which each recovery started."""
-
-
-def _vector(name: str, v: np.ndarray | Sequence[float], n: int) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (n,):
-        raise InvalidInputError(name, f"shape ({n},)", f"shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, "finite values", f"{a.tolist()}")
-    return a
 
 
 class StallRecovery:
@@ -188,10 +184,8 @@ class StallRecovery:
         p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
     ) -> ControlStep:
         """One control cycle from the measured q and the target (validated as the controller)."""
-        q = self.robot.check_joints(np.asarray(q_rad, dtype=float))
-        p = _vector("p_world_m", p_world_m, 3)
-        p_dot = None if p_dot_world_m_s is None else _vector("p_dot_world_m_s", p_dot_world_m_s, 3)
-        return self.step_unchecked(q, p, p_dot)
+        return self.step_unchecked(*validated_step_inputs(self.robot, q_rad, p_world_m,
+                                                          p_dot_world_m_s))
 
     # -- hot path -----------------------------------------------------------------------------
     def step_unchecked(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None

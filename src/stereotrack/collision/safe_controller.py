@@ -66,7 +66,12 @@ from stereotrack.collision.repulsion import (
     damper_bound_m_s,
     repulsive_velocity,
 )
-from stereotrack.controller import ControlStatus, ControlStep, PointingController
+from stereotrack.controller import (
+    ControlStatus,
+    ControlStep,
+    PointingController,
+    validated_step_inputs,
+)
 from stereotrack.errors import InvalidInputError, StereotrackError, TargetAtCameraError
 from stereotrack.line_of_sight import line_of_sight
 from stereotrack.pseudoinverse import weighted_pseudoinverse
@@ -216,16 +221,8 @@ class SafePointingController:
         p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
     ) -> ControlStep:
         """One control cycle (validated input), see the module docstring."""
-        q = self.robot.check_joints(np.asarray(q_rad, dtype=float))
-        p = np.asarray(p_world_m, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise InvalidInputError("p_world_m", "3 finite coordinates", f"{p.tolist()}")
-        p_dot = None
-        if p_dot_world_m_s is not None:
-            p_dot = np.asarray(p_dot_world_m_s, dtype=float)
-            if p_dot.shape != (3,) or not np.all(np.isfinite(p_dot)):
-                raise InvalidInputError("p_dot_world_m_s", "3 finite values", f"{p_dot.tolist()}")
-        return self.step_unchecked(q, p, p_dot)
+        return self.step_unchecked(*validated_step_inputs(self.robot, q_rad, p_world_m,
+                                                          p_dot_world_m_s))
 
     # -- hot path -----------------------------------------------------------------------------
     def step_unchecked(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None

@@ -24,7 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from stereotrack.controller import ControlStatus, ControlStep, PointingController
+from stereotrack.controller import (
+    ControlStatus,
+    ControlStep,
+    PointingController,
+    validated_step_inputs,
+)
 from stereotrack.errors import InvalidInputError
 from stereotrack.fast.compile_cache import warm
 from stereotrack.fast.cycle import control_cycle
@@ -48,15 +53,6 @@ logger = logging.getLogger(__name__)
 
 STATUSES: tuple[ControlStatus, ...] = tuple(ControlStatus)
 """ControlStatus by code: STATUSES[step_into(...)]."""
-
-
-def _vector(name: str, v: Any, n: int) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (n,):
-        raise InvalidInputError(name, f"shape ({n},)", f"shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, "finite values", f"{a.tolist()}")
-    return a
 
 
 def _bound_step_into(
@@ -135,10 +131,8 @@ class FastPointingController:
         p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
     ) -> ControlStep:
         """One control cycle from the measured q and the target (validated as the reference)."""
-        q = self.reference.robot.check_joints(np.asarray(q_rad, dtype=float))
-        p = _vector("p_world_m", p_world_m, 3)
-        p_dot = None if p_dot_world_m_s is None else _vector("p_dot_world_m_s", p_dot_world_m_s, 3)
-        return self.step_unchecked(q, p, p_dot)
+        return self.step_unchecked(*validated_step_inputs(self.reference.robot, q_rad, p_world_m,
+                                                          p_dot_world_m_s))
 
     # -- hot path ------------------------------------------------------------------------------
     def step_unchecked(
