@@ -3,7 +3,8 @@
 1. Approach (Fig. 4): three static-leader starts, one facing away, with the stereographic task,
    and the facing-away start with the orthographic task (which settles 180 degrees wrong).
 2. Tracking (Fig. 5): the leader moves under an operator-like motion with delayed, noisy
-   measurements; the paper's P = 0 controller.
+   measurements; the paper's P = 0 controller, and the same run with the Kalman estimate of the
+   leader's velocity in P (``tracking+KF``).
 
 Prints a summary table and writes plots, CSVs and summary.json files to ``--out``.
 """
@@ -54,6 +55,12 @@ def run(args: argparse.Namespace) -> int:
     write_csv(track, out / "tracking.csv")
     plot_tracking(track, out / "tracking.png",
                   title="tracking, 36 ms delay, 0.5 mm noise, P = 0 (cf. paper Fig. 5)")
+    kalman = simulate(SimConfig(scenario="tracking", delay_s=0.036, noise_m=0.0005,
+                                estimator="kalman"))
+    rows.append(("tracking+KF", kalman, summarize(kalman)))
+    write_csv(kalman, out / "tracking_kalman.csv")
+    plot_tracking(kalman, out / "tracking_kalman.png",
+                  title="tracking, the same run with the Kalman estimate of the leader in P")
     summaries = [{"run": name, **s.to_dict()} for name, _, s in rows]
     (out / "summary.json").write_text(json.dumps(summaries, indent=2) + "\n")
 
