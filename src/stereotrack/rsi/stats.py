@@ -11,7 +11,10 @@
 * lost robot packets (IPOC gaps), IPOC jumps, rejected datagrams by reason, foreign senders.
 
 Samples go into preallocated rings (no allocation on the hot path); percentiles cover the last
-``capacity`` samples. Times in the summary are microseconds (``_us``).
+``capacity`` samples. Times in the summary are microseconds (``_us``). The rings are written
+through once when they are made: a lazily mapped page faulted in on the hot path (one every 512
+samples) can take milliseconds where the kernel tries to compact memory for a huge page
+(numpy advises huge pages for arrays this large), and did make answers late.
 """
 
 from __future__ import annotations
@@ -40,7 +43,8 @@ class SampleRing:
     """Fixed-capacity ring of int64 nanosecond samples."""
 
     def __init__(self, capacity: int = 1 << 20) -> None:
-        self._a = np.zeros(capacity, dtype=np.int64)
+        self._a = np.empty(capacity, dtype=np.int64)
+        self._a.fill(0)  # every page resident now, not faulted in from the hot path
         self.count = 0
 
     def add(self, ns: int) -> None:
