@@ -7,10 +7,15 @@ even when the emulator process itself was scheduled too late to look). If the em
 up more than a cycle late (its own scheduling, not the PC's fault), the missed ticks are
 skipped as cycles whose datagram was lost: IPOC moves on, the robot counts them late (as a real
 one would count a lost datagram) and ``overruns`` says how many of the late ones were its own.
+
+As in the server, the garbage collector's existing objects are frozen before the clock starts: a
+full collection over the loaded robot model takes 7-9 ms here, two cycles of a KR C4 (the loop
+itself allocates almost nothing the collector tracks, so one is rare, but it must not be long).
 """
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
 import time
@@ -59,6 +64,18 @@ def run_emulator(
         raise InvalidInputError("target", "the server's port (1..65535)", f"{target[0]}:0")
     T = emulated.period_s
     rtt = SampleRing(1 << 20)
+    gc.collect()
+    gc.freeze()
+    try:
+        return _run(emulated, target, T, rtt, duration_s, should_stop, bind_host, rt_priority,
+                    phase_s)
+    finally:
+        gc.unfreeze()
+
+
+def _run(emulated: EmulatedRobot, target: tuple[str, int], T: float, rtt: SampleRing,
+         duration_s: float | None, should_stop: Callable[[], bool] | None, bind_host: str,
+         rt_priority: int | None, phase_s: float) -> EmulatorReport:
     with UdpEndpoint(bind_host, 0, timeout_s=T, timestamps=True) as ep, \
             realtime_priority(rt_priority):
         log.info("emulated robot at %s:%d -> %s:%d, %g ms cycle", *ep.address, *target,
