@@ -10,7 +10,8 @@ kinematics and base pose:
 ``T_world_base``; ``p_tool``: the target point in the leader's tool0 frame, default its origin).
 Invalid datagrams (NaN, garbage, another sender) and measured positions out of the leader's
 range are counted and do not update the target, so the watchdog holds the follower when the
-leader goes silent or sends nonsense. Reads never block.
+leader goes silent or sends nonsense. Reads never block. Each answer is sent before the forward
+kinematics of its datagram runs (a few hundred microseconds less for the leader to wait).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from stereotrack.robot import Robot
-from stereotrack.rsi.codec import IpocOnlyDatagram, SenFormatter, parse_rob
+from stereotrack.rsi.codec import IpocOnlyDatagram, RobDatagram, SenFormatter, parse_rob
 from stereotrack.rsi.errors import DatagramError
 from stereotrack.rsi.stats import SampleRing
 from stereotrack.rsi.targets import TargetState
@@ -79,28 +80,41 @@ class LeaderRsiTarget:
         self._t_fresh: float | None = None
 
     def poll(self, t_s: float) -> None:
+        """Answer what has arrived, each answer sent before its forward kinematics is run."""
         for _ in range(self.max_per_poll):
             r = self.endpoint.recv()
             if r is None:
                 return
             t0 = r.t_kernel_ns if r.t_kernel_ns is not None else r.t_user_ns
-            reply = self.handle(r.data, r.address, time.perf_counter())
-            if reply is None:
+            accepted = self._accept(r.data, r.address)
+            if accepted is None:
                 continue
+            reply, msg = accepted
             t_ready = time.time_ns()
             if self.endpoint.send(reply, r.address):
                 self.answered += 1
                 self.reply_ns.add(t_ready - t0)
+            self._update(msg, time.perf_counter())
 
     def handle(self, data: bytes, address: tuple[str, int], t_s: float) -> bytes | None:
         """Take one datagram; returns the zero-correction answer (None: do not answer)."""
+        accepted = self._accept(data, address)
+        if accepted is None:
+            return None
+        reply, msg = accepted
+        self._update(msg, t_s)
+        return reply
+
+    def _accept(self, data: bytes, address: tuple[str, int]
+                ) -> tuple[bytes, RobDatagram] | None:
+        """Sender check and parse: the answer and the datagram (None: do not answer)."""
         self.received += 1
         if (self.peer is not None and address != self.peer) or (
                 self.peer is None and self.address is not None and address[0] != self.address):
             self.foreign += 1
             return None
         try:
-            msg = parse_rob(data)
+            msg = parse_rob(data, cartesian=False)  # only AIPos is used
         except DatagramError as exc:
             self.rejected[exc.reason] += 1
             if sum(self.rejected.values()) <= 5:
@@ -111,18 +125,20 @@ class LeaderRsiTarget:
             log.info("leader: locked onto %s:%d", *address)
         if isinstance(msg, IpocOnlyDatagram):
             return None
-        reply = self.formatter.zero(msg.ipoc)
+        return self.formatter.zero(msg.ipoc), msg
+
+    def _update(self, msg: RobDatagram, t_s: float) -> None:
+        """The target from the leader's measured axes (forward kinematics), when in range."""
         q = np.radians(msg.aipos_deg)
         if q.shape != (self.robot.n_joints,) or np.any(
                 (q < self.robot.lower_rad - 1e-9) | (q > self.robot.upper_rad + 1e-9)):
             self.out_of_range += 1
-            return reply
+            return
         x, R = self.robot.camera_pose(q)
         p = x + R @ self.p_tool_m
         self._state = TargetState(p, None)
         self._t_fresh = t_s
         self.samples.append(LeaderSample(t_s, msg.ipoc, q, p))
-        return reply
 
     def position_at(self, t_s: float) -> TargetState | None:
         return self._state
