@@ -57,7 +57,8 @@ def run_emulator(
 ) -> EmulatorReport:
     """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
     cycle) says so; returns the robot's report. ``phase_s`` delays the first tick (two real
-    controllers do not share a clock)."""
+    controllers do not share a clock). A cycle left unanswered when ``should_stop()`` turns true
+    during it is abandoned, not counted late (the server of a cell stops before its leader)."""
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise InvalidInputError("duration_s", "a finite duration > 0 s (or none)", f"{duration_s}")
     if target[1] == 0:
@@ -102,6 +103,7 @@ def _run(emulated: EmulatedRobot, target: tuple[str, int], T: float, rtt: Sample
             ep.send(data, target)
             deadline = t_send / 1e9 + T  # a full cycle from the send, however late we woke
             deadline_wall = t_send_wall + int((deadline - t_send / 1e9) * 1e9)
+            answered = False
             while True:
                 remaining = deadline - time.perf_counter()
                 if remaining <= 0:
@@ -115,7 +117,10 @@ def _run(emulated: EmulatedRobot, target: tuple[str, int], T: float, rtt: Sample
                     break
                 if emulated.receive(r.data):
                     rtt.add(arrived - t_send_wall)
+                    answered = True
                     break
+            if not answered and should_stop is not None and should_stop():
+                break  # the owner ended RSI during this cycle: abandoned, not a late answer
             emulated.end_cycle()
             k += 1
     report = emulated.report(rtt.percentiles())
