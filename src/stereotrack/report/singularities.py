@@ -27,21 +27,29 @@ import numpy as np
 
 from stereotrack.analysis.projection_point import eq32_limit
 from stereotrack.analysis.singularity import (
-    factored_view_matrix,
     singular_view_point,
     task_jacobian_singular_values,
     verify_singular_view_point,
     view_matrix,
+)
+from stereotrack.analysis.singularity_checks import (
+    converse_trials,
+    direct_view_matrices,
+    factored_condition,
+    factored_rank_ratios,
+    forearm_miss_m,
+    isolation_profile,
+    jt_bound_ratio,
+    shoulder_singular_q,
+    unit_y,
 )
 from stereotrack.analysis.singularity_search import (
     SingularConfiguration,
     find_singular_configurations,
 )
 from stereotrack.errors import TaskUndefinedError
-from stereotrack.line_of_sight import line_of_sight
 from stereotrack.report.section import Section, Size, markdown_table
-from stereotrack.robot import CameraState, Robot, load_robot
-from stereotrack.tasks import StereographicFactoredTask, StereographicTask
+from stereotrack.robot import Robot, load_robot
 
 __all__ = ["NAMED_DEG", "converse_trials", "direct_view_matrices", "isolation_profile", "run"]
 
@@ -62,99 +70,6 @@ _FIGURE = ("elbow (A3 = -2.99 deg)", "shoulder (W on axis 1)", "wrist A5 = 0, A4
 _RANK1_REL = 1e-10  # sigma_min/sigma_max below this: rank 1 at rounding level
 
 
-def direct_view_matrices(y: np.ndarray, distance_m: np.ndarray) -> np.ndarray:
-    """E = dPsi/dy [k S(y)^2, S(y)] (eq 16, 20 corrected) for rows y (m, 3): shape (m, 2, 6).
-
-    Straight from the definition, without the basis v1, v2 of eq 41 (so it checks eq 21).
-    """
-    y1, y2, y3 = y[:, 0], y[:, 1], y[:, 2]
-    c = 1.0 + y3
-    m = y.shape[0]
-    dpsi = np.zeros((m, 2, 3))
-    dpsi[:, 0, 0] = dpsi[:, 1, 1] = 2.0 / c
-    dpsi[:, 0, 2] = -2.0 * y1 / (c * c)
-    dpsi[:, 1, 2] = -2.0 * y2 / (c * c)
-    S = np.zeros((m, 3, 3))
-    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -y3, y2, -y1
-    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = y3, -y2, y1
-    blocks = np.concatenate([(S @ S) / distance_m[:, None, None], S], axis=2)
-    return dpsi @ blocks
-
-
-def _unit_y(c: float, theta: float) -> np.ndarray:
-    s = math.sqrt(c * (2.0 - c))
-    return np.array([s * math.cos(theta), s * math.sin(theta), c - 1.0])
-
-
-def _random_rotation(rng: np.random.Generator) -> np.ndarray:
-    Q, R = np.linalg.qr(rng.normal(size=(3, 3)))
-    Q = Q * np.sign(np.diag(R))
-    return Q if np.linalg.det(Q) > 0 else -Q
-
-
-def converse_trials(n_trials: int, seed: int = 0, *, orthogonal: bool = True) -> np.ndarray:
-    """sigma_min/sigma_max of the stereographic Jt at p = x + nu1 x nu2 / |nu1|^2 (eq 26) for
-    random cameras (x, R) and rank-5 Jacobians J = (I - nu nu^T) A, A random 6 x n (n = 5, 6, 7).
-
-    With ``orthogonal`` nu2 is made orthogonal to nu1 (Proposition 1's form): the converse says
-    the ratio is zero. Without, eq 26 is applied anyway (the negative control). Trials whose p
-    falls within 1 + y3 < 1e-6 of the projection point are left out (nan).
-    """
-    rng = np.random.default_rng(seed)
-    task = StereographicTask()
-    out = np.full(n_trials, np.nan)
-    for i in range(n_trials):
-        nu1, nu2 = rng.normal(size=3), rng.normal(size=3)
-        if orthogonal:
-            nu2 -= (nu2 @ nu1) / (nu1 @ nu1) * nu1
-        nu = np.concatenate([nu1, nu2])
-        nu /= np.linalg.norm(nu)
-        n = 5 + i % 3
-        A = rng.normal(size=(6, n))
-        J = A - np.outer(nu, nu @ A)
-        x, R = rng.normal(size=3), _random_rotation(rng)
-        p = x + np.cross(nu[:3], nu[3:]) / (nu[:3] @ nu[:3])
-        los = line_of_sight(CameraState(x, R, J), p)
-        if 1.0 + los.y[2] < 1e-6:
-            continue
-        s = np.linalg.svd(task.evaluate(los).jacobian, compute_uv=False)
-        out[i] = s[-1] / s[0]
-    return out
-
-
-def isolation_profile(robot: Robot, q_rad: np.ndarray, p_s: np.ndarray, direction: np.ndarray,
-                      offsets_m: np.ndarray) -> np.ndarray:
-    """sigma_min(Jt(q_s, p_s + t u)) for the offsets t (nan where Jt is undefined)."""
-    u = direction / np.linalg.norm(direction)
-    out = np.full(offsets_m.size, np.nan)
-    for i, t in enumerate(offsets_m):
-        s = task_jacobian_singular_values(robot, q_rad, p_s + t * u)
-        if s is not None:
-            out[i] = s[-1]
-    return out
-
-
-def _shoulder_q(robot: Robot) -> np.ndarray:
-    """A2 with the wrist centre on axis 1 (A1 = 0, so its x = 0), by bisection."""
-
-    def wx(a2_deg: float) -> float:
-        return float(robot.frame_positions(np.radians([0, a2_deg, 60, 30, 45, 0]))["link_5"][0])
-
-    lo, hi = -140.0, -125.0
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if wx(mid) * wx(lo) > 0 else (lo, mid)
-    return np.radians([0, lo, 60, 30, 45, 0])
-
-
-def _factored_condition(y: np.ndarray, distance_m: np.ndarray) -> float:
-    """max condition number of E~ = (1 + y3) E (factored_view_matrix, eq 28, 41) over rows."""
-    s = np.linalg.svd(np.array([factored_view_matrix(yi, di) for yi, di in zip(y, distance_m,
-                                                                                strict=True)]),
-                      compute_uv=False)
-    return float((s[:, 0] / s[:, 1]).max())
-
-
 def _rank_of_E(n: int, rng: np.random.Generator) -> tuple[list[tuple[object, ...]], dict]:
     """E from its definition over random lines of sight, then closing on the projection point:
     (label, min 1 + y3, min sigma_min, max condition, max |sigma/predicted - 1|, max condition
@@ -166,21 +81,21 @@ def _rank_of_E(n: int, rng: np.random.Generator) -> tuple[list[tuple[object, ...
     predicted = 2.0 * np.sqrt(1.0 + 1.0 / d**2) / (1.0 + y[:, 2])
     cond = s[:, 0] / s[:, 1]
     err = float(np.abs(s / predicted[:, None] - 1.0).max())
-    f_cond = [_factored_condition(y, d)]
+    f_cond = [factored_condition(y, d)]
     rows: list[tuple[object, ...]] = [(f"{n} random y, d in [0.2, 5] m",
                                        float((1.0 + y[:, 2]).min()), float(s[:, 1].min()),
                                        float(cond.max()), err, f_cond[0])]
     near: dict[int, tuple[float, float]] = {}
     for e in range(1, 17):
         c = 10.0**-e
-        ys = np.array([_unit_y(c, th) for th in (0.0, 0.7, 2.0, 4.0)])
+        ys = np.array([unit_y(c, th) for th in (0.0, 0.7, 2.0, 4.0)])
         ds = np.full(len(ys), 1.5)
         sn = np.linalg.svd(direct_view_matrices(ys, ds), compute_uv=False)
         c_achieved = 1.0 + ys[:, 2]
         pred = 2.0 * np.sqrt(1.0 + 1.0 / ds**2) / c_achieved
         near[e] = (float((sn[:, 0] / sn[:, 1]).max()), float(np.abs(sn / pred[:, None]
                                                                     - 1.0).max()))
-        f_cond.append(_factored_condition(ys, ds))
+        f_cond.append(factored_condition(ys, ds))
         if e in (2, 6, 10, 12, 14, 16):
             rows.append((f"1 + y3 = 1e-{e}, 4 angles, d = 1.5 m", float(c_achieved.min()),
                          float(sn[:, 1].min()), near[e][0], near[e][1], f_cond[-1]))
@@ -201,41 +116,6 @@ def _rank_of_E(n: int, rng: np.random.Generator) -> tuple[list[tuple[object, ...
     return rows, numbers
 
 
-def _jt_bound(robot: Robot, n: int, rng: np.random.Generator) -> float:
-    """min over random (q, p) of sigma_min(Jt) / (sigma_E sigma_min(J)); >= 1 by Section VI."""
-    task = StereographicTask()
-    worst = math.inf
-    for _ in range(n):
-        q = rng.uniform(robot.lower_rad, robot.upper_rad)
-        cam = robot.camera_state(q)
-        p = cam.x_world_m + rng.normal(size=3) * rng.uniform(0.3, 3.0)
-        los = line_of_sight(cam, p)
-        c = 1.0 + float(los.y[2])
-        if c < 1e-3:
-            continue
-        sigma_e = 2.0 * math.sqrt(1.0 + 1.0 / los.distance_m**2) / c
-        s_j = float(np.linalg.svd(cam.J_world, compute_uv=False)[-1])
-        s_t = float(np.linalg.svd(task.evaluate(los).jacobian, compute_uv=False)[-1])
-        worst = min(worst, s_t / (sigma_e * s_j))
-    return worst
-
-
-def _factored_ratio_at_projection(robot: Robot, q: np.ndarray, p_s: np.ndarray
-                                  ) -> tuple[float, float]:
-    """sigma_min/sigma_max of the factored task's Jt~ = E~ N J at p_s, and the largest over 12
-    approach angles theta of that of E~lim(theta) N J (eq 32): both rank 1 if the converse holds.
-    """
-    cam = robot.camera_state(q)
-    RT = cam.R_world_camera.T
-    NJ = np.vstack([RT @ cam.J_world[:3], RT @ cam.J_world[3:]])
-    d = float(np.linalg.norm(p_s - cam.x_world_m))
-    lim = [np.linalg.svd(eq32_limit(th, d) @ NJ, compute_uv=False) for th in
-           np.linspace(0.0, np.pi, 12, endpoint=False)]
-    task = np.linalg.svd(StereographicFactoredTask().evaluate(line_of_sight(cam, p_s)).jacobian,
-                         compute_uv=False)
-    return float(task[-1] / task[0]), max(float(v[-1] / v[0]) for v in lim)
-
-
 def _fmt(v: np.ndarray, digits: int) -> str:
     return ", ".join(f"{x:.{digits}f}" for x in v)
 
@@ -244,7 +124,7 @@ def _named(robot: Robot) -> tuple[list[tuple[object, ...]], dict[str, np.ndarray
     configs: dict[str, np.ndarray] = {}
     for i, (name, q_deg) in enumerate(NAMED_DEG.items()):
         if i == 1:
-            configs["shoulder (W on axis 1)"] = _shoulder_q(robot)
+            configs["shoulder (W on axis 1)"] = shoulder_singular_q(robot)
         configs[name] = np.radians(q_deg)
     rows: list[tuple[object, ...]] = []
     for name, q in configs.items():
@@ -324,20 +204,6 @@ def _search_tables(found: list[SingularConfiguration]) -> tuple[str, dict]:
     return text, numbers
 
 
-def _forearm_miss_m(robot: Robot, q: np.ndarray) -> float:
-    """Distance from the forearm axis (axis 4) to the point where L23 crosses axis 1."""
-    pos = robot.frame_positions(q)
-    pts = [pos[f"link_{i}"] for i in range(1, 5)]
-    axes = robot.camera_state(q).J_world[3:].T
-    d23 = pts[2] - pts[1]
-    # closest points of axis 1 (pts[0] + s a1) and L23 (pts[1] + t d23): they meet
-    A = np.column_stack([axes[0], -d23])
-    s, t = np.linalg.lstsq(A, pts[1] - pts[0], rcond=None)[0]
-    cross = 0.5 * (pts[0] + s * axes[0] + pts[1] + t * d23)
-    r = cross - pts[3]
-    return float(np.linalg.norm(r - (r @ axes[3]) * axes[3]))
-
-
 def _figure(robot: Robot, configs: dict[str, np.ndarray], out_dir: Path, n_offsets: int
             ) -> tuple[Path, dict[str, float]]:
     import matplotlib
@@ -390,7 +256,7 @@ def run(out_dir: Path, size: Size = "full") -> Section:
     robot = load_robot("kr16_2")
     rng = np.random.default_rng(0)
     e_rows, e_num = _rank_of_E(100_000 if full else 5_000, rng)
-    jt_bound = _jt_bound(robot, 2_000 if full else 100, rng)
+    jt_bound = jt_bound_ratio(robot, 2_000 if full else 100, rng)
     named_rows, configs = _named(robot)
     n_samples = 64 if full else 2
     found = find_singular_configurations(robot, n_samples=n_samples, seed=0)
@@ -398,12 +264,12 @@ def run(out_dir: Path, size: Size = "full") -> Section:
     elbow_a3 = sorted({round(math.degrees(c.q_rad[2]), 4) for c in found if c.kind == "elbow"})
     other_wrist = [c for c in found if c.kind == "wrist"
                    and abs(abs(math.degrees(c.q_rad[3])) % 90.0 - 45.0) < 45.0 - 1e-6]
-    forearm_miss = max((_forearm_miss_m(robot, c.q_rad) for c in other_wrist), default=0.0)
+    forearm_miss = max((forearm_miss_m(robot, c.q_rad) for c in other_wrist), default=0.0)
     n_conv = 3000 if full else 150
     conv = converse_trials(n_conv, seed=1)
     control = converse_trials(n_conv, seed=2, orthogonal=False)
     pp = [c for c in found if math.isnan(c.sigma_min_at_view_point)]
-    pp_ratios = [_factored_ratio_at_projection(robot, c.q_rad, c.view_point_m) for c in pp]
+    pp_ratios = [factored_rank_ratios(robot, c.q_rad, c.view_point_m) for c in pp]
     pp_task = max((r[0] for r in pp_ratios), default=float("nan"))
     pp_limit = max((r[1] for r in pp_ratios), default=float("nan"))
     pp_c_max = max((1.0 + c.y3_at_view_point for c in pp), default=float("nan"))
