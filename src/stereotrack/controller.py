@@ -35,6 +35,7 @@ from stereotrack.pseudoinverse import weighted_pseudoinverse
 from stereotrack.robot import Robot
 from stereotrack.secondary import SecondaryTask, secondary_terms, solve_secondary
 from stereotrack.tasks.base import Task, pointing_angle_rad
+from stereotrack.validation import finite_vector
 
 __all__ = ["ControlStatus", "ControlStep", "PointingController", "validated_step_inputs"]
 
@@ -69,15 +70,6 @@ class ControlStep(NamedTuple):
     """How many joints were held at their range boundary."""
 
 
-def _vector(name: str, v: np.ndarray | Sequence[float] | None, n: int) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (n,):
-        raise InvalidInputError(name, f"shape ({n},)", f"shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, "finite values", f"{a.tolist()}")
-    return a
-
-
 def validated_step_inputs(
     robot: Robot,
     q_rad: np.ndarray | Sequence[float],
@@ -87,8 +79,9 @@ def validated_step_inputs(
     """The boundary check of every controller's ``step``: q of shape (n,), finite, in range
     (JointLimitError otherwise); p and p_dot of shape (3,), finite (InvalidInputError)."""
     q = robot.check_joints(np.asarray(q_rad, dtype=float))
-    p = _vector("p_world_m", p_world_m, 3)
-    p_dot = None if p_dot_world_m_s is None else _vector("p_dot_world_m_s", p_dot_world_m_s, 3)
+    p = finite_vector("p_world_m", p_world_m, 3)
+    p_dot = (None if p_dot_world_m_s is None
+             else finite_vector("p_dot_world_m_s", p_dot_world_m_s, 3))
     return q, p, p_dot
 
 
@@ -139,7 +132,8 @@ class PointingController:
         for name, value in (("damping_max", damping_max), ("damping_threshold", damping_threshold)):
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(name, "a finite value >= 0", f"{value}")
-        w = np.ones(n) if joint_weights is None else _vector("joint_weights", joint_weights, n)
+        w = (np.ones(n) if joint_weights is None
+             else finite_vector("joint_weights", joint_weights, n))
         if not np.all(w > 0):
             raise InvalidInputError("joint_weights", "positive weights", f"{w.tolist()}")
         self.robot = robot

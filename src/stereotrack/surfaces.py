@@ -22,6 +22,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from stereotrack.errors import InvalidInputError, TaskUndefinedError
+from stereotrack.validation import finite_vector
 
 __all__ = ["MIN_RADIAL_M", "Cylinder", "Sphere", "Surface", "SurfaceNormal"]
 
@@ -43,20 +44,13 @@ class Surface(Protocol):
     def normal(self, x_world_m: np.ndarray) -> SurfaceNormal: ...
 
 
-def _check(name: str, v: object) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, "3 finite values", f"{a.tolist()}")
-    return a
-
-
 @dataclass(frozen=True)
 class Sphere:
     centre_m: np.ndarray
     radius_m: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "centre_m", _check("centre_m", self.centre_m))
+        object.__setattr__(self, "centre_m", finite_vector("centre_m", self.centre_m, 3))
         if not (np.isfinite(self.radius_m) and self.radius_m > 0):
             raise InvalidInputError("radius_m", "a finite radius > 0", f"{self.radius_m}")
 
@@ -76,8 +70,8 @@ class Cylinder:
     radius_m: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "point_m", _check("point_m", self.point_m))
-        a = _check("axis", self.axis)
+        object.__setattr__(self, "point_m", finite_vector("point_m", self.point_m, 3))
+        a = finite_vector("axis", self.axis, 3)
         norm = float(np.linalg.norm(a))
         if norm < 1e-12:
             raise InvalidInputError("axis", "a non-zero axis", f"{a.tolist()}")

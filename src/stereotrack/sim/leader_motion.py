@@ -25,6 +25,7 @@ from typing import Protocol
 import numpy as np
 
 from stereotrack.errors import InvalidInputError
+from stereotrack.validation import finite_vector
 
 __all__ = ["CsvMotion", "LeaderMotion", "OperatorMotion", "ScriptedMotion", "StaticMotion"]
 
@@ -35,19 +36,12 @@ class LeaderMotion(Protocol):
         ...
 
 
-def _point(name: str, v: object) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, "3 finite coordinates in m", f"{a.tolist()}")
-    return a
-
-
 @dataclass(frozen=True)
 class StaticMotion:
     r0_world_m: np.ndarray
 
     def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r0 = _point("r0_world_m", self.r0_world_m)
+        r0 = finite_vector("r0_world_m", self.r0_world_m, 3)
         return np.tile(r0, (t_s.size, 1)), np.zeros((t_s.size, 3))
 
 
@@ -59,7 +53,7 @@ class ScriptedMotion:
     ramp_s: float = 1.0
 
     def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r0 = _point("r0_world_m", self.r0_world_m)
+        r0 = finite_vector("r0_world_m", self.r0_world_m, 3)
         a = np.asarray(self.amplitude_m, dtype=float)
         w = 2.0 * np.pi * np.asarray(self.frequency_hz, dtype=float)
         t = t_s[:, None]
@@ -124,7 +118,7 @@ class OperatorMotion:
     def _sample(self, t_s: np.ndarray, compiled: bool) -> tuple[np.ndarray, np.ndarray]:
         from stereotrack.fast.operator_motion import operator_kernel
 
-        r0 = _point("r0_world_m", self.r0_world_m)
+        r0 = finite_vector("r0_world_m", self.r0_world_m, 3)
         if not (self.max_speed_m_s > 0 and np.isfinite(self.max_speed_m_s)):
             raise InvalidInputError("max_speed_m_s", "a finite speed > 0", f"{self.max_speed_m_s}")
         lo, hi = self.hold_s

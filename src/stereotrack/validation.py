@@ -1,0 +1,21 @@
+"""Boundary checks shared by the modules that take vectors from users."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+
+__all__ = ["finite_vector"]
+
+
+def finite_vector(name: str, value: np.ndarray | Sequence[float] | object, n: int) -> np.ndarray:
+    """``value`` as a float array of shape (n,) with finite entries, else InvalidInputError."""
+    a = np.asarray(value, dtype=float)
+    if a.shape != (n,):
+        raise InvalidInputError(name, f"shape ({n},)", f"shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, "finite values", f"{a.tolist()}")
+    return a
