@@ -60,7 +60,6 @@ bit-identical to the bare controller's.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -70,12 +69,11 @@ from stereotrack.controller import (
     ControlStatus,
     ControlStep,
     PointingController,
-    validated_step_inputs,
 )
+from stereotrack.controller_wrapper import ControllerWrapper
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.line_of_sight import line_of_sight
-from stereotrack.robot import Robot
-from stereotrack.tasks.base import Task, pointing_angle_rad
+from stereotrack.tasks.base import pointing_angle_rad
 
 __all__ = ["RecoveryMode", "RecoveryState", "StallRecovery"]
 
@@ -95,7 +93,7 @@ class RecoveryState(NamedTuple):
     """Cycle (counted from the reset) at which each recovery started."""
 
 
-class StallRecovery:
+class StallRecovery(ControllerWrapper):
     """A :class:`PointingController` with a stall supervisor (see the module docstring).
 
     Args:
@@ -130,7 +128,7 @@ class StallRecovery:
                 raise InvalidInputError(name, "a finite value > 0", f"{value}")
         if not (isinstance(max_recoveries, int) and max_recoveries >= 0):
             raise InvalidInputError("max_recoveries", "an integer >= 0", f"{max_recoveries!r}")
-        self.controller = controller
+        self.controller = self.inner = controller
         T = controller.period_s
         self.stall_error_rad = float(np.radians(stall_error_deg))
         self.window = max(int(round(window_s / T)), 1)
@@ -145,27 +143,6 @@ class StallRecovery:
         self._mid = 0.5 * (robot.lower_rad + robot.upper_rad)
         self.reset()
 
-    # -- the wrapped controller's attributes (so that code written for it works) --------------
-    @property
-    def robot(self) -> Robot:
-        return self.controller.robot
-
-    @property
-    def task(self) -> Task:
-        return self.controller.task
-
-    @property
-    def period_s(self) -> float:
-        return self.controller.period_s
-
-    @property
-    def gain_per_s(self) -> float:
-        return self.controller.gain_per_s
-
-    @property
-    def speed_limit_rad_s(self) -> np.ndarray:
-        return self.controller.speed_limit_rad_s
-
     # -- state --------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the error window and the recoveries (start of a run)."""
@@ -175,17 +152,6 @@ class StallRecovery:
         self._since = 0
         self._escape_cycles = 0
         self.state = RecoveryState(RecoveryMode.WATCHING, 0, ())
-
-    # -- boundary -----------------------------------------------------------------------------
-    def step(
-        self,
-        q_rad: np.ndarray | Sequence[float],
-        p_world_m: np.ndarray | Sequence[float],
-        p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
-    ) -> ControlStep:
-        """One control cycle from the measured q and the target (validated as the controller)."""
-        return self.step_unchecked(*validated_step_inputs(self.robot, q_rad, p_world_m,
-                                                          p_dot_world_m_s))
 
     # -- hot path -----------------------------------------------------------------------------
     def step_unchecked(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None

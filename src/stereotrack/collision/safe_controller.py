@@ -51,7 +51,7 @@ are kept in the least-squares sense only: best effort, not a guarantee, and
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -70,8 +70,8 @@ from stereotrack.controller import (
     ControlStatus,
     ControlStep,
     PointingController,
-    validated_step_inputs,
 )
+from stereotrack.controller_wrapper import ControllerWrapper
 from stereotrack.errors import InvalidInputError, StereotrackError, TargetAtCameraError
 from stereotrack.line_of_sight import line_of_sight
 from stereotrack.pseudoinverse import weighted_pseudoinverse
@@ -107,7 +107,7 @@ class AvoidanceInfo(NamedTuple):
     in_contact: bool
 
 
-class SafePointingController:
+class SafePointingController(ControllerWrapper):
     """A PointingController that keeps the follower clear of the leader and the cell.
 
     Args:
@@ -137,7 +137,7 @@ class SafePointingController:
         if collision.n_follower != robot.n_joints:
             raise InvalidInputError("collision", f"a model with a {robot.n_joints}-joint follower",
                                     f"{collision.n_follower} joints")
-        self.pointing = pointing
+        self.pointing = self.inner = pointing
         self.collision = collision
         self.settings = settings or AvoidanceSettings()
         self.range_weighting = JointRangeWeighting(robot.lower_rad, robot.upper_rad,
@@ -154,36 +154,7 @@ class SafePointingController:
         self._w0 = np.asarray(pointing.joint_weights, dtype=float)
         self.reset()
 
-    # -- the wrapped controller's attributes (so that code written for it works) --------------
-    @property
-    def robot(self):  # noqa: ANN201
-        return self.pointing.robot
-
-    @property
-    def task(self):  # noqa: ANN201
-        return self.pointing.task
-
-    @property
-    def period_s(self) -> float:
-        return self.pointing.period_s
-
-    @property
-    def gain_per_s(self) -> float:
-        return self.pointing.gain_per_s
-
-    @property
-    def objectives(self) -> tuple:
-        return self.pointing.objectives
-
-    @property
-    def joint_weights(self) -> np.ndarray:
-        return self.pointing.joint_weights
-
-    @property
-    def speed_limit_rad_s(self) -> np.ndarray:
-        return self.pointing.speed_limit_rad_s
-
-    # -- state --------------------------------------------------------------------------------
+    # -- state (the wrapped controller's settings: ControllerWrapper) -------------------------
     def reset(self) -> None:
         """Forget the leader's last joints and the contacts seen (start of a run)."""
         self._q_leader: np.ndarray | None = None
@@ -213,18 +184,7 @@ class SafePointingController:
             self._q_dot_leader = (q - self._q_leader) / self.pointing.period_s
         self._q_leader = q
 
-    # -- boundary -----------------------------------------------------------------------------
-    def step(
-        self,
-        q_rad: np.ndarray | Sequence[float],
-        p_world_m: np.ndarray | Sequence[float],
-        p_dot_world_m_s: np.ndarray | Sequence[float] | None = None,
-    ) -> ControlStep:
-        """One control cycle (validated input), see the module docstring."""
-        return self.step_unchecked(*validated_step_inputs(self.robot, q_rad, p_world_m,
-                                                          p_dot_world_m_s))
-
-    # -- hot path -----------------------------------------------------------------------------
+    # -- hot path (step, the validated entry, is ControllerWrapper's) --------------------------
     def step_unchecked(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None
                        ) -> ControlStep:
         """:meth:`step` without input validation."""
