@@ -212,6 +212,31 @@ def test_demo_command_runs_the_cell(capsys, tmp_path):
     assert '"checks"' in out_json.read_text()
 
 
+def test_bench_with_a_busy_core_runs_the_stall_witness_on_every_cpu(capsys, tmp_path):
+    import json
+    import os
+
+    out_json = tmp_path / "bench.json"
+    code = main(["rsi", "bench", "--duration-s", "2", "--cycle-ms", "12", "--busy-cores", "1",
+                 "--stats-json", str(out_json)])
+    out = capsys.readouterr().out
+    assert code in (0, 1)
+    d = json.loads(out_json.read_text())
+    assert d["config"]["busy_cores"] == 1 and d["config"]["cpu_latency_us"] == 0
+    watch = d["stall_watch"]
+    cpus = os.sched_getaffinity(0)
+    assert len(watch) == len(cpus)
+    for w in watch:  # one witness per CPU, each stall labelled with its witness's CPU
+        assert len({s[2] for s in w["stalls"]}) <= 1 and all(s[2] in cpus for s in w["stalls"])
+    assert all(1.0 < w["duration_s"] < 10.0 for w in watch)
+    assert set(d["late_in_stalls"]) == {"follower", "leader"}
+    for role in ("follower", "leader"):
+        r = d[role]
+        assert len(r["late_at_s"]) == min(r["late"], 1000)
+        assert d["late_in_stalls"][role] <= r["late"]
+    assert "machine stalls" in out and "1 core(s) kept busy" in out
+
+
 def test_sigint_brakes_and_sends_stop(tmp_path):
     import json
     import signal

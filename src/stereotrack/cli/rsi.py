@@ -27,6 +27,24 @@ def _host_port(name: str):  # noqa: ANN202 - argparse type factory
     return parse
 
 
+def _cpu_latency(text: str) -> int | None:
+    """--cpu-latency-us: microseconds >= 0, or 'off' for no request."""
+    if text.strip().lower() == "off":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected microseconds >= 0 or 'off', got {text!r}")
+    return value
+
+
+_CPU_LATENCY_HELP = ("while running, ask the kernel to keep CPU wake-up latency under US "
+                     "microseconds (/dev/cpu_dma_latency, as cyclictest does; needs root); "
+                     "'off': no request (default: 0)")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("rsi", help="KUKA RSI: serve a robot, emulate one, demo, benchmark",
                        description="Drive KUKA robots over RSI (Robot Sensor Interface).")
@@ -98,6 +116,8 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="run with SCHED_FIFO real-time priority N (needs root/CAP_SYS_NICE)")
     s.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
                    help="poll instead of sleeping from MS before the next datagram is due")
+    s.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
+                   help=_CPU_LATENCY_HELP)
     s.set_defaults(func=_serve)
 
 
@@ -147,6 +167,8 @@ def _register_bench(rsi: argparse._SubParsersAction) -> None:
                        description="Run the demo cell and check: reply latency p99 < 0.5 ms, "
                        "no late packet, no command beyond the speed limits.")
     _cell_options(b, duration=60.0)
+    b.add_argument("--busy-cores", type=int, default=0, metavar="N",
+                   help="keep N CPUs busy with ordinary spinning processes during the run")
     b.set_defaults(func=_bench)
 
 
@@ -161,6 +183,8 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
                    help="SCHED_FIFO priority N for the server and the emulated robots")
     p.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
                    help="the server polls instead of sleeping from MS before a datagram")
+    p.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
+                   help=_CPU_LATENCY_HELP)
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -185,7 +209,7 @@ def _serve(args: argparse.Namespace) -> int:
         leader_base_rpy_deg=tuple(args.leader_base_rpy_deg),
         leader_point_m=tuple(args.leader_point_m), leader_address=args.leader_address,
         leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority,
-        poll_ahead_s=args.poll_ahead_ms / 1e3)
+        poll_ahead_s=args.poll_ahead_ms / 1e3, cpu_latency_us=args.cpu_latency_us)
     with open_server(settings) as server:
         host, port = server.endpoint.address
         print(f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True)
@@ -248,7 +272,9 @@ def _run_cell(args: argparse.Namespace, live_every: int) -> int:
 
         config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
                             mode=Mode(args.mode), speed_fraction=args.speed_fraction,
-                            rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3)
+                            rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3,
+                            cpu_latency_us=args.cpu_latency_us,
+                            busy_cores=getattr(args, "busy_cores", 0))
         report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0)
     print(report.format_text())
     if args.stats_json is not None:

@@ -9,6 +9,10 @@ server brakes the follower to rest and sends Stop; then the leader is stopped.
 
 Must-show checks (:meth:`CellReport.checks`): reply latency p99 under 0.5 ms, no late packet
 counted by either robot, no commanded step beyond the speed limits, no robot fault.
+
+Beside them runs an independent witness of machine stalls (:mod:`stereotrack.rsi.stall_watch`,
+one idle 1 ms sleeper per CPU): the report says how many of the robots' late cycles fall
+within a stall of the machine itself, when no process could have answered.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from stereotrack.rsi.codec import Mode
 from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
 from stereotrack.rsi.factory import ServeSettings, open_server
 from stereotrack.rsi.server import LiveFigures
+from stereotrack.rsi.stall_watch import StallReport, late_in_stalls
 from stereotrack.rsi.stats import StatsSummary
 
 __all__ = ["CellConfig", "CellReport", "run_cell"]
@@ -53,6 +58,12 @@ class CellConfig:
     """SCHED_FIFO priority for the server and both emulated robots (None: ordinary)."""
     poll_ahead_s: float = 0.0
     """The server's polling before a datagram is due (see ServerOptions)."""
+    cpu_latency_us: int | None = 0
+    """The server's CPU wake-up latency request while it runs (None: none; see ServerOptions)."""
+    stall_watch: bool = True
+    """Run the independent stall witness (one 1 ms sleeper per CPU)."""
+    busy_cores: int = 0
+    """Keep this many CPUs busy during the run (ordinary processes spinning, not pinned)."""
 
     def __post_init__(self) -> None:  # before any process starts
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
@@ -62,6 +73,12 @@ class CellConfig:
         if self.rt_priority is not None and not (isinstance(self.rt_priority, int)
                                                  and 1 <= self.rt_priority <= 99):
             raise InvalidInputError("rt priority", "an integer 1..99", repr(self.rt_priority))
+        if not (isinstance(self.busy_cores, int) and 0 <= self.busy_cores <= 64):
+            raise InvalidInputError("busy_cores", "an integer 0..64", repr(self.busy_cores))
+        if self.cpu_latency_us is not None and not (isinstance(self.cpu_latency_us, int)
+                                                    and self.cpu_latency_us >= 0):
+            raise InvalidInputError("cpu_latency_us", "an integer >= 0 (or none)",
+                                    repr(self.cpu_latency_us))
 
 
 @dataclass(frozen=True)
@@ -74,6 +91,20 @@ class CellReport:
     """(t [s], follower pointing error [deg]) once per live interval."""
     machine: dict[str, float] = field(default_factory=dict)
     """How busy the whole machine was during the run (all processes), and hypervisor steal."""
+    stalls: tuple[StallReport, ...] = ()
+    """The stall witness's reports, one per CPU (empty without it)."""
+
+    def late_in_stalls(self) -> dict[str, int]:
+        """Per robot: how many of its late cycles fall within a machine stall (from a cycle
+        before the stall to a cycle after it; None-free: robots without a clock are left out)."""
+        T = self.config.cycle_ms / 1e3
+        out = {}
+        for name, r in (("follower", self.follower), ("leader", self.leader)):
+            if r is None or r.clock_start_s is None or not self.stalls:
+                continue
+            late_clock = [r.clock_start_s + t for t in r.late_at_s]
+            out[name] = late_in_stalls(late_clock, self.stalls, margin_s=T + 1e-3)
+        return out
 
     def checks(self) -> dict[str, bool]:
         robots = [r for r in (self.follower, self.leader) if r is not None]
@@ -96,6 +127,8 @@ class CellReport:
                 "leader": None if self.leader is None else _report_dict(self.leader),
                 "angle_error_deg": [list(x) for x in self.angle_error_deg],
                 "machine": dict(self.machine),
+                "stall_watch": [r.to_dict() for r in self.stalls],
+                "late_in_stalls": self.late_in_stalls(),
                 "checks": self.checks()}
 
     def format_text(self) -> str:
@@ -118,9 +151,21 @@ class CellReport:
                 lines.append(f"follower pointing error, second half: mean {sum(half)/len(half):.2f}"
                              f" deg, max {max(half):.2f} deg")
         if self.machine:
-            lines.append(f"machine during the run: CPU busy {self.machine['cpu_busy_fraction']:.0%}"
-                         f" (all processes, both cores), hypervisor steal "
-                         f"{self.machine['cpu_steal_fraction']:.2%}")
+            lines.append(f"machine during the run: {self.config.busy_cores} core(s) kept busy; "
+                         f"CPU busy {self.machine['cpu_busy_fraction']:.0%} (all processes, all "
+                         f"cores, sampled at the kernel's tick, which a 4 ms cycle can alias), "
+                         f"hypervisor steal {self.machine['cpu_steal_fraction']:.2%}")
+        if self.stalls:
+            every = [x for r in self.stalls for x in r.stalls]
+            over = sum(1 for x in every if x.late_ms > self.config.cycle_ms)
+            lines.append(f"machine stalls (an idle 1 ms sleeper on each of {len(self.stalls)} CPUs"
+                         f" woke > 1 ms late): {len(every)}, {over} of them longer than a cycle,"
+                         f" longest {max((x.late_ms for x in every), default=0.0):.1f} ms")
+            within = self.late_in_stalls()
+            for name, r in (("follower", self.follower), ("leader", self.leader)):
+                if r is not None and name in within and r.late:
+                    lines.append(f"{name}: {within[name]} of its {r.late} late cycles fall within"
+                                 f" a machine stall")
         lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in self.checks().items()]
         return "\n".join(lines)
 
@@ -168,6 +213,33 @@ def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, sto
                            rt_priority=rt_priority, phase_s=phase_s))
 
 
+def _witness_main(cpu: int, go: Any, stop: Any, conn: Any, max_duration_s: float,
+                  rt_priority: int | None) -> None:
+    from stereotrack.rsi.realtime import realtime_priority
+    from stereotrack.rsi.stall_watch import watch_stalls
+
+    conn.send("ready")
+    if not go.wait(_START_TIMEOUT_S):
+        conn.send(None)
+        return
+    with realtime_priority(rt_priority):
+        conn.send(watch_stalls(max_duration_s, cpu=cpu, should_stop=stop.is_set))
+
+
+def _busy_main(go: Any, stop: Any) -> None:
+    """From ``go`` spin until ``stop`` is set: one CPU's worth of ordinary load."""
+    go.wait(_START_TIMEOUT_S)
+    while not stop.is_set():
+        for _ in range(100_000):
+            pass
+
+
+def _witness_cpus() -> list[int]:
+    import os
+
+    return sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+
+
 def run_cell(config: CellConfig,
              on_live: Callable[[LiveFigures], None] | None = None,
              live_interval_s: float = 1.0) -> CellReport:
@@ -179,7 +251,7 @@ def run_cell(config: CellConfig,
         speed_fraction=config.speed_fraction, gain_per_s=config.gain_per_s,
         leader_base_xyz_m=config.leader_base_xyz_m,
         leader_base_rpy_deg=config.leader_base_rpy_deg, rt_priority=config.rt_priority,
-        poll_ahead_s=config.poll_ahead_s)
+        poll_ahead_s=config.poll_ahead_s, cpu_latency_us=config.cpu_latency_us)
     follower_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=config.mode,
                                   q0_deg=config.follower_q0_deg, servo_lag_s=config.servo_lag_s)
     leader_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=Mode.ABSOLUTE,
@@ -208,10 +280,21 @@ def run_cell(config: CellConfig,
                                   config.duration_s + 30.0, config.rt_priority, phase))
             p.start()
             procs[role] = (p, parent)
+        for cpu in _witness_cpus() if config.stall_watch else []:
+            parent, child = ctx.Pipe()
+            p = ctx.Process(target=_witness_main, name=f"rsi-stall-watch-{cpu}", daemon=True,
+                            args=(cpu, go, stop, child, config.duration_s + 30.0,
+                                  config.rt_priority))
+            p.start()
+            procs[f"stall watch {cpu}"] = (p, parent)
+        busy = [ctx.Process(target=_busy_main, name=f"rsi-busy-{i}", daemon=True, args=(go, stop))
+                for i in range(config.busy_cores)]
+        for p in busy:
+            p.start()
         try:
             for role, (_proc, conn) in procs.items():
                 if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
-                    raise StereotrackError(f"the emulated {role} did not start")
+                    raise StereotrackError(f"the {role} process did not start")
             follower_proc = procs["follower"][0]
             cpu_before = _cpu_jiffies()
             summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
@@ -220,12 +303,18 @@ def run_cell(config: CellConfig,
         finally:
             go.set()
             stop.set()
-        reports: dict[str, EmulatorReport | None] = {}
+        reports: dict[str, Any] = {}
         for role, (p, conn) in procs.items():
             reports[role] = conn.recv() if conn.poll(10.0) else None
             p.join(5.0)
             if p.is_alive():
                 p.terminate()
                 p.join(1.0)
+        for p in busy:
+            p.join(5.0)
+            if p.is_alive():
+                p.terminate()
+    stalls = tuple(r for role, r in reports.items()
+                   if role.startswith("stall watch") and isinstance(r, StallReport))
     return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace),
-                      _machine_load(cpu_before, cpu_after))
+                      _machine_load(cpu_before, cpu_after), stalls)

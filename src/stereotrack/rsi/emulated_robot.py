@@ -51,6 +51,7 @@ __all__ = ["EmulatedRobot", "EmulatorConfig", "EmulatorReport"]
 
 _KRL_START_DEG = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
 _TOL = 1e-9
+MAX_LATE_TIMES = 1000
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,10 @@ class EmulatorReport:
     """Cycles the emulator itself could not send on time (its own scheduling, not the PC's)."""
     rtt: Percentiles | None = None
     """Datagram sent to valid answer received."""
+    late_at_s: tuple[float, ...] = ()
+    """Robot time of the first ``MAX_LATE_TIMES`` late cycles (to line them up with others)."""
+    clock_start_s: float | None = None
+    """``time.perf_counter()`` at robot time 0 when run on a clock (the emulator sets it)."""
     extra: dict[str, float] = field(default_factory=dict)
 
 
@@ -157,6 +162,7 @@ class EmulatedRobot:
         self.invalid_answers = 0
         self.window_saturations = 0
         self.overruns = 0
+        self.late_at_s: list[float] = []
         self.max_speed_ratio = 0.0
         self.max_accel_ratio = 0.0
         self.stop_reason: str | None = None
@@ -228,6 +234,8 @@ class EmulatedRobot:
         ak = self._answer
         if ak is None:
             self.delay += 1
+            if len(self.late_at_s) < MAX_LATE_TIMES:
+                self.late_at_s.append(round(self.t_s, 3))
             self.consecutive_late += 1
             self.max_consecutive_late = max(self.max_consecutive_late, self.consecutive_late)
             ak = self._last_ak if self._holdon else np.zeros_like(self._last_ak)
@@ -315,4 +323,5 @@ class EmulatedRobot:
             max_accel_ratio=self.max_accel_ratio,
             q_final_deg=tuple(np.degrees(self.q_act).round(4).tolist()),
             correction_deg=tuple(np.degrees(self.correction).round(4).tolist()),
-            window_saturations=self.window_saturations, overruns=self.overruns, rtt=rtt)
+            window_saturations=self.window_saturations, overruns=self.overruns, rtt=rtt,
+            late_at_s=tuple(self.late_at_s))

@@ -15,6 +15,7 @@ itself allocates almost nothing the collector tracks, so one is rare, but it mus
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import logging
 import math
@@ -123,7 +124,7 @@ def _run(emulated: EmulatedRobot, target: tuple[str, int], T: float, rtt: Sample
                 break  # the owner ended RSI during this cycle: abandoned, not a late answer
             emulated.end_cycle()
             k += 1
-    report = emulated.report(rtt.percentiles())
+    report = dataclasses.replace(emulated.report(rtt.percentiles()), clock_start_s=t0)
     if report.fault:
         log.error("emulated robot fault: %s", report.fault)
     return report

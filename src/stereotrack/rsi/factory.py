@@ -71,6 +71,7 @@ class ServeSettings:
     leader_ethernet_config: Path | None = None
     rt_priority: int | None = None
     poll_ahead_s: float = 0.0
+    cpu_latency_us: int | None = 0
 
 
 def T_from_xyz_rpy(xyz_m: tuple[float, ...], rpy_deg: tuple[float, ...]) -> np.ndarray:
@@ -141,7 +142,8 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
         raise InvalidInputError("target", "exactly one of --target-m, --leader-listen, "
                                 "--target-udp", f"{sum(sources)}")
     options = ServerOptions(duration_s=settings.duration_s, rt_priority=settings.rt_priority,
-                            poll_ahead_s=settings.poll_ahead_s)
+                            poll_ahead_s=settings.poll_ahead_s,
+                            cpu_latency_us=settings.cpu_latency_us)
     for name, host in (("robot address", settings.robot_address),
                        ("leader address", settings.leader_address)):
         if host is not None:

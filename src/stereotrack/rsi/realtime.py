@@ -1,26 +1,39 @@
-"""Optional real-time scheduling (SCHED_FIFO) for the server and the emulated robots.
+"""Real-time settings for the server and the emulated robots: scheduling and CPU idle states.
 
 An RSI answer must arrive within the cycle; on a machine shared with other work, an ordinary
 process can be kept off the CPU for milliseconds. ``realtime_priority(n)`` runs the block with
 the first-in-first-out real-time policy at priority n (1..99; needs root or CAP_SYS_NICE), so the
 process preempts ordinary ones as soon as its datagram arrives. The processes here sleep in
 select/recv between datagrams, and Linux caps real-time tasks at 95% of a CPU by default, so
-this cannot lock up the machine. Where the policy is not available it logs a warning and runs
-as before.
+this cannot lock up the machine.
+
+A process that sleeps between datagrams also lets its CPU go idle, and waking an idle CPU takes
+time: on this kind of virtual machine (KVM, the ``haltpoll`` idle driver) a halted virtual CPU
+takes 2-5 ms to run again dozens of times a minute, enough to miss a 4 ms cycle.
+``cpu_latency_request(0)`` holds a PM QoS request on ``/dev/cpu_dma_latency`` for the block (as
+``cyclictest`` does): the kernel keeps the CPUs in their shallowest idle state (polling), which
+costs power, not CPU time for other processes. The request is system-wide and ends when the file
+is closed (also when the process dies).
+
+Where either setting is not available (not Linux, not permitted) it logs a warning and the block
+runs as before.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import struct
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 from stereotrack.errors import InvalidInputError
 
-__all__ = ["realtime_priority"]
+__all__ = ["CPU_LATENCY_DEVICE", "cpu_latency_request", "realtime_priority"]
 
 log = logging.getLogger(__name__)
+
+CPU_LATENCY_DEVICE = "/dev/cpu_dma_latency"
 
 
 @contextmanager
@@ -47,3 +60,33 @@ def realtime_priority(priority: int | None) -> Iterator[bool]:
         yield True
     finally:
         os.sched_setscheduler(0, previous_policy, previous_param)
+
+
+@contextmanager
+def cpu_latency_request(latency_us: int | None,
+                        device: str = CPU_LATENCY_DEVICE) -> Iterator[bool]:
+    """Ask the kernel to keep CPU wake-up latency at most ``latency_us`` inside the block (None:
+    no request). Yields whether the request is held."""
+    if latency_us is None:
+        yield False
+        return
+    if not (isinstance(latency_us, int) and 0 <= latency_us <= 2_000_000_000):
+        raise InvalidInputError("CPU latency", "an integer number of microseconds >= 0",
+                                repr(latency_us))
+    try:
+        fd = os.open(device, os.O_WRONLY)
+    except OSError as exc:
+        log.warning("could not request a CPU latency of %d us (%s): %s", latency_us, device, exc)
+        yield False
+        return
+    try:
+        try:
+            os.write(fd, struct.pack("i", latency_us))
+        except OSError as exc:
+            log.warning("could not request a CPU latency of %d us (%s): %s", latency_us, device,
+                        exc)
+            yield False
+            return
+        yield True
+    finally:
+        os.close(fd)

@@ -5,8 +5,10 @@
     then poll the target source without blocking (a leader is answered there, zero correction)
     then run the controller for the next answer (FollowerSession.think)
 
-Shortly before the robot's next datagram is due the loop polls instead of sleeping
-(``poll_ahead_s``), so that the arrival does not have to wake a sleeping CPU.
+While it runs, the server asks the kernel to keep the CPUs out of deep idle states
+(``cpu_latency_us``, default 0: see :mod:`stereotrack.rsi.realtime`), so that an arrival does
+not have to wake a sleeping CPU; optionally it also polls instead of sleeping shortly before the
+robot's next datagram is due (``poll_ahead_s``).
 
 The follower's answer never waits on anything else: the target sockets are read only after it
 has been sent, without blocking, and the target is whatever arrived before. On SIGINT/SIGTERM
@@ -34,7 +36,7 @@ from types import FrameType
 from typing import NamedTuple
 
 from stereotrack.errors import InvalidInputError
-from stereotrack.rsi.realtime import realtime_priority
+from stereotrack.rsi.realtime import cpu_latency_request, realtime_priority
 from stereotrack.rsi.session import FollowerSession
 from stereotrack.rsi.stats import StatsSummary
 from stereotrack.rsi.udp import UdpEndpoint
@@ -58,6 +60,8 @@ class ServerOptions:
     """Poll (instead of sleeping) from this long before the robot's next datagram is due to
     twice as long after it; 0: always sleep in select. Costs about poll_ahead_s / period of a
     CPU, more when datagrams come late; use it with ``rt_priority`` on a dedicated core."""
+    cpu_latency_us: int | None = 0
+    """Hold this CPU wake-up latency request while serving (None: no request)."""
 
     def __post_init__(self) -> None:
         if self.duration_s is not None and not (math.isfinite(self.duration_s)
@@ -66,6 +70,10 @@ class ServerOptions:
                                     f"{self.duration_s}")
         if not (math.isfinite(self.poll_ahead_s) and self.poll_ahead_s >= 0):
             raise InvalidInputError("poll_ahead_s", "a finite time >= 0 s", f"{self.poll_ahead_s}")
+        if self.cpu_latency_us is not None and not (
+                isinstance(self.cpu_latency_us, int) and self.cpu_latency_us >= 0):
+            raise InvalidInputError("cpu_latency_us", "an integer >= 0 (or none)",
+                                    repr(self.cpu_latency_us))
 
 
 class LiveFigures(NamedTuple):
@@ -137,7 +145,8 @@ class RsiServer:
         gc.collect()
         gc.freeze()
         try:
-            with stop_signals(session.request_stop), realtime_priority(opts.rt_priority):
+            with stop_signals(session.request_stop), realtime_priority(opts.rt_priority), \
+                    cpu_latency_request(opts.cpu_latency_us):
                 self._loop(fds, fd, should_stop, on_live, live_interval_s, on_start, opts)
         finally:
             gc.unfreeze()
