@@ -57,6 +57,7 @@ CASES = [
     ["rsi", "demo", "--duration-s", "0.5", "--stats-json", "{file}/x.json"],
     ["rsi", "demo", "--duration-s", "0.5", "--view", "--no-browser", "--port", "70000"],
     ["rsi", "bench", "--duration-s", "nan"],
+    ["rsi", "serve", "--target-m", "1", "0", "1", "--period-ms", "7", "--listen", "127.0.0.1:0"],
     ["rsi", "bench", "--duration-s", "0.5", "--busy-cores", "-1"],
     ["rsi", "bench", "--duration-s", "0.5", "--cpu-latency-us", "-5"],
     ["rsi", "bench", "--duration-s", "0.5", "--cpu-latency-us", "soon"],

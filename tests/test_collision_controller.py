@@ -228,3 +228,49 @@ def test_leader_source_is_called_once_per_cycle_and_inputs_are_checked():
         AvoidanceSettings(safety_m=0.4, influence_m=0.3)
     # the wrapped controller's attributes, for code written against PointingController
     assert safe.robot is pointing.robot and safe.period_s == pointing.period_s
+
+
+def test_invalid_leader_samples_stand_in_briefly_then_hold_still(caplog):
+    """NaN or wrong-shape leader joints never disable avoidance silently: the last valid ones
+    stand in for leader_stale_s, then the follower holds still (OBSTACLE_UNKNOWN)."""
+    import logging
+
+    from stereotrack.collision import cell_collision_model
+    from stereotrack.collision.safe_controller import AvoidanceMode
+
+    cell = paper_cell()
+    model = cell_collision_model(cell.follower, cell.leader)
+    q_leader = np.radians([0.0, -90.0, 90.0, 0.0, 90.0, 0.0])
+    samples = iter([q_leader] * 2 + [np.full(6, np.nan)] * 12 + [np.zeros(5)] + [q_leader] * 2)
+    pointing = PointingController(cell.follower, make_task("stereographic"))
+    T = pointing.period_s
+    safe = SafePointingController(pointing, model, leader_source=lambda: next(samples),
+                                  leader_stale_s=10 * T)
+    q = align(pointing, Q_HOME, TARGET) + np.radians([5.0, 0, 0, 0, 0, 0])
+    with caplog.at_level(logging.WARNING):
+        statuses = [safe.step_unchecked(q, TARGET, None) for _ in range(17)]
+    moving = [np.linalg.norm(s.q_dot_rad_s) > 1e-6 for s in statuses]
+    # 2 valid, 10 invalid within the stale time (last valid joints), 2 NaN + 1 bad shape: hold
+    assert moving[:12] == [True] * 12
+    for s in statuses[12:15]:
+        assert s.status is ControlStatus.OBSTACLE_UNKNOWN
+        assert np.all(s.q_dot_rad_s == 0.0) and np.array_equal(s.q_next_rad, q)
+        assert np.isfinite(s.angle_error_rad) and np.isfinite(s.distance_m)
+    assert safe.last.mode is not AvoidanceMode.LEADER_UNKNOWN  # valid again: moving again
+    assert moving[15:] == [True, True]
+    assert safe.invalid_leader_samples == 13
+    assert "invalid leader joints" in caplog.text and "valid again" in caplog.text
+
+
+def test_a_leader_source_that_never_gives_valid_joints_holds_from_the_first_cycle():
+    from stereotrack.collision import cell_collision_model
+
+    cell = paper_cell()
+    model = cell_collision_model(cell.follower, cell.leader)
+    pointing = PointingController(cell.follower, make_task("stereographic"))
+    safe = SafePointingController(pointing, model, leader_source=lambda: [np.nan] * 6)
+    q = align(pointing, Q_HOME, TARGET) + np.radians([5.0, 0, 0, 0, 0, 0])
+    step = safe.step(q, TARGET)
+    assert step.status is ControlStatus.OBSTACLE_UNKNOWN and np.all(step.q_dot_rad_s == 0.0)
+    with pytest.raises(InvalidInputError):
+        SafePointingController(pointing, model, leader_stale_s=float("nan"))

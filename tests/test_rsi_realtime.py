@@ -85,3 +85,35 @@ def test_late_cycles_are_lined_up_with_stalls_on_one_clock():
     late = [109.990, 109.997, 110.010, 110.023, 110.030, 50.0]
     assert late_in_stalls(late, stalls, margin_s=0.004) == 3
     assert late_in_stalls(late, (), margin_s=0.004) == 0
+
+
+def _robot_report(late_at_s, overruns=0, clock_start_s=100.0):
+    from stereotrack.rsi.emulated_robot import EmulatorReport
+
+    return EmulatorReport(cycles=15000, valid_answers=15000 - len(late_at_s), invalid_answers=0,
+                          late=len(late_at_s), max_consecutive_late=1, stop_reason=None,
+                          fault=None, max_speed_ratio=0.1, max_accel_ratio=0.1,
+                          q_final_deg=(0.0,) * 6, correction_deg=(0.0,) * 6,
+                          window_saturations=0, overruns=overruns,
+                          late_at_s=tuple(late_at_s), clock_start_s=clock_start_s)
+
+
+@pytest.mark.parametrize(("follower_late", "all_in"), [
+    ((), True), ((10.004, 10.012), True), ((10.004, 30.0), False)])
+def test_cell_checks_attribute_late_packets_to_witnessed_stalls(follower_late, all_in):
+    from types import SimpleNamespace
+
+    from stereotrack.rsi.cell import CellConfig, CellReport
+
+    stall = StallReport(0.001, 0.001, 60.0, (Stall(10.0, 15.0, 1),), clock_start_s=100.0)
+    server = SimpleNamespace(reply_latency=SimpleNamespace(p99_us=300.0))
+    report = CellReport(CellConfig(), server, _robot_report(follower_late),
+                        _robot_report((10.008,), overruns=1), (), {}, (stall,))
+    checks = report.checks()
+    assert checks["every late packet within a machine stall (independent witness)"] is all_in
+    assert checks["no late packet counted by the robots"] is False  # the leader's one
+    assert report.late_in_stalls()["leader"] == 1
+    no_witness = CellReport(CellConfig(), server, _robot_report(follower_late),
+                            _robot_report(()), (), {}, ())
+    assert no_witness.checks()[
+        "every late packet within a machine stall (independent witness)"] is (not follower_late)

@@ -48,6 +48,9 @@ class ControlStatus(StrEnum):
     """No line of sight: held still."""
     TASK_UNDEFINED = "task_undefined"
     """The parametrization is undefined here: held still."""
+    OBSTACLE_UNKNOWN = "obstacle_unknown"
+    """A moving obstacle's position (the leader's joints) is missing or invalid: held still
+    (the collision-avoiding controller only)."""
 
 
 class ControlStep(NamedTuple):

@@ -36,7 +36,11 @@
 
 The leader's joints come from ``leader_source`` (called once per cycle) or from
 :meth:`observe_leader`; its joint speeds are their backward difference over the period (zero
-on the first cycle) unless given.
+on the first cycle) unless given. A sample from ``leader_source`` that is not n finite values
+is not used: the last valid joints stand in, at rest, for up to ``leader_stale_s`` (a warning is
+logged once per such episode, ``invalid_leader_samples`` counts them); beyond it, or before
+the first valid sample, the follower holds still with status ``OBSTACLE_UNKNOWN``: it cannot
+avoid what it cannot locate. (``observe_leader`` rejects such input with an error instead.)
 
 Degenerate cases: a pair touching or overlapping (d <= ``CONTACT_M``, 1 um; a start in
 contact, say) has a positive bound b: the follower is pushed out along the contact normal with
@@ -89,6 +93,8 @@ class AvoidanceMode(StrEnum):
     """Repulsion and range weighting in the task's null space; the task is exact."""
     AVOIDANCE_PRIMARY = "avoidance_primary"
     """Priority switch: the distance bounds first, the pointing task in what is left."""
+    LEADER_UNKNOWN = "leader_unknown"
+    """No valid leader joints for too long (or ever): held still."""
 
 
 class AvoidanceInfo(NamedTuple):
@@ -96,7 +102,8 @@ class AvoidanceInfo(NamedTuple):
 
     mode: AvoidanceMode
     min_distance_m: float
-    """Smallest signed distance over all pairs (inf without pairs)."""
+    """Smallest signed distance over all pairs (inf without pairs; nan when the leader is
+    unknown: mode LEADER_UNKNOWN)."""
     closest_pair: tuple[str, str]
     active_pairs: int
     """Pairs within the influence distance used this cycle."""
@@ -118,6 +125,8 @@ class SafePointingController(ControllerWrapper):
         range_weighting_gain: gain of the joint-range weighting (0: off).
         leader_source: called once per cycle for the leader's joints (rad); None: use
             :meth:`observe_leader` (or the collision model's rest pose if never called).
+        leader_stale_s: how long the last valid leader joints stand in for invalid samples
+            from ``leader_source`` before the follower holds still (module docstring).
         task_regularization: mu of the switched solve (see :mod:`bounded_least_squares`).
         bound_softness: 1/rho, the softness of the damper bounds in the switched solve.
     """
@@ -130,6 +139,7 @@ class SafePointingController(ControllerWrapper):
         *,
         range_weighting_gain: float = 1.0,
         leader_source: Callable[[], np.ndarray] | None = None,
+        leader_stale_s: float = 0.1,
         task_regularization: float = 1e-3,
         bound_softness: float = 1e-6,
     ) -> None:
@@ -143,6 +153,9 @@ class SafePointingController(ControllerWrapper):
         self.range_weighting = JointRangeWeighting(robot.lower_rad, robot.upper_rad,
                                                    range_weighting_gain)
         self.leader_source = leader_source
+        if not (np.isfinite(leader_stale_s) and leader_stale_s >= 0):
+            raise InvalidInputError("leader_stale_s", "a finite time >= 0 s", f"{leader_stale_s}")
+        self.leader_stale_s = float(leader_stale_s)
         if not (task_regularization > 0 and bound_softness > 0):
             raise InvalidInputError("task_regularization, bound_softness", "positive values",
                                     f"{task_regularization}, {bound_softness}")
@@ -159,6 +172,8 @@ class SafePointingController(ControllerWrapper):
         """Forget the leader's last joints and the contacts seen (start of a run)."""
         self._q_leader: np.ndarray | None = None
         self._q_dot_leader = np.zeros(self.collision.n_leader)
+        self._invalid_leader_run = 0
+        self.invalid_leader_samples = 0
         self._contact_pairs: set[int] = set()
         self.last = AvoidanceInfo(AvoidanceMode.FREE, float("inf"), ("", ""), 0, 0, 0.0, False)
 
@@ -188,8 +203,8 @@ class SafePointingController(ControllerWrapper):
     def step_unchecked(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None
                        ) -> ControlStep:
         """:meth:`step` without input validation."""
-        if self.leader_source is not None:
-            self._set_leader(np.asarray(self.leader_source(), dtype=float), None)
+        if self.leader_source is not None and not self._take_leader_sample(self.leader_source()):
+            return self._hold_leader_unknown(q, p)
         cm = self.collision
         self.distances.update(cm.joint_vector(q, self._q_leader))
         pairs = self._near_pairs()
@@ -203,6 +218,43 @@ class SafePointingController(ControllerWrapper):
         self._log_contacts(pairs)
         self._finish(mode, len(pairs), enforced, violation, contact)
         return step
+
+    def _take_leader_sample(self, sample: object) -> bool:
+        """Use a leader_source sample; False when the follower must hold (module docstring)."""
+        n = self.collision.n_leader
+        try:
+            q = np.asarray(sample, dtype=float)
+            valid = q.shape == (n,) and bool(np.all(np.isfinite(q)))
+        except (TypeError, ValueError):
+            valid = False
+        if valid:
+            if self._invalid_leader_run:
+                log.warning("leader joints valid again after %d invalid samples",
+                            self._invalid_leader_run)
+                self._q_leader = None  # no backward difference across the gap
+            self._invalid_leader_run = 0
+            self._set_leader(q, None)
+            return True
+        if self._invalid_leader_run == 0:
+            log.warning("invalid leader joints from leader_source (%r): using the last valid "
+                        "ones for up to %.3f s, then holding still", sample, self.leader_stale_s)
+        self._invalid_leader_run += 1
+        self.invalid_leader_samples += 1
+        self._q_dot_leader = np.zeros(n)
+        stale_s = self._invalid_leader_run * self.pointing.period_s
+        return self._q_leader is not None and stale_s <= self.leader_stale_s + 1e-12
+
+    def _hold_leader_unknown(self, q: np.ndarray, p: np.ndarray) -> ControlStep:
+        pc = self.pointing
+        self.last = AvoidanceInfo(AvoidanceMode.LEADER_UNKNOWN, float("nan"), ("", ""), 0, 0,
+                                  0.0, False)
+        try:
+            los = line_of_sight(pc.robot.camera_state(q), p)
+            angle, distance = pointing_angle_rad(los), los.distance_m
+        except StereotrackError:
+            angle, distance = float("nan"), float("nan")
+        return ControlStep(np.zeros(q.shape[0]), q.copy(), np.empty(0), angle, distance,
+                           ControlStatus.OBSTACLE_UNKNOWN, 1.0, 0)
 
     def _near_pairs(self) -> list[PairDistance]:
         s = self.settings

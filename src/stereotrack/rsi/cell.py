@@ -94,6 +94,13 @@ class CellReport:
     stalls: tuple[StallReport, ...] = ()
     """The stall witness's reports, one per CPU (empty without it)."""
 
+    def _late_all_in_stalls(self) -> bool:
+        within = self.late_in_stalls()
+        return all(r.late == 0 or (name in within and within[name] == r.late
+                                   and r.late <= len(r.late_at_s))
+                   for name, r in (("follower", self.follower), ("leader", self.leader))
+                   if r is not None)
+
     def late_in_stalls(self) -> dict[str, int]:
         """Per robot: how many of its late cycles fall within a machine stall (from a cycle
         before the stall to a cycle after it; None-free: robots without a clock are left out)."""
@@ -115,6 +122,8 @@ class CellReport:
                 len(robots) == 2 and all(r.late == 0 for r in robots),
             "no late answer from the server (robot Delay less the emulators' own overruns)":
                 len(robots) == 2 and all(r.late - r.overruns == 0 for r in robots),
+            "every late packet within a machine stall (independent witness)":
+                len(robots) == 2 and self._late_all_in_stalls(),
             "no command beyond the speed limits":
                 len(robots) == 2 and all(r.max_speed_ratio <= 1.0 for r in robots),
             "no robot fault": len(robots) == 2 and all(r.fault is None for r in robots),

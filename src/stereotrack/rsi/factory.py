@@ -74,6 +74,11 @@ class ServeSettings:
     cpu_latency_us: int | None = 0
 
 
+RSI_CYCLES_S = (0.004, 0.012)
+"""The cycles an RSI context runs at; the safety limits are per cycle, so the period must be the
+robot's."""
+
+
 def T_from_xyz_rpy(xyz_m: tuple[float, ...], rpy_deg: tuple[float, ...]) -> np.ndarray:
     """4x4 transform: translation xyz, rotation Rz(yaw) Ry(pitch) Rx(roll)."""
     r, p, y = (math.radians(v) for v in rpy_deg)
@@ -136,6 +141,9 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
     from stereotrack.rsi.udp import UdpEndpoint
     from stereotrack.tasks import make_task
 
+    if not any(math.isclose(settings.period_s, c, rel_tol=1e-9) for c in RSI_CYCLES_S):
+        raise InvalidInputError("period", "an RSI cycle: 4 ms (IPO_FAST, KR C4) or 12 ms (IPO, "
+                                "KR C2 and KR C4)", f"{settings.period_s * 1e3:g} ms")
     sources = [settings.target_m is not None, settings.leader_listen is not None,
                settings.target_udp is not None]
     if sum(sources) != 1:
