@@ -317,3 +317,20 @@ def test_load_from_urdf_path():
         r = load_robot(path)
     q = np.radians([10, -80, 100, 20, 30, 40])
     np.testing.assert_allclose(r.camera_pose(q)[0], load_robot("kr16_2").camera_pose(q)[0])
+
+
+def test_an_invalid_urdf_is_one_error_with_urdfdoms_words_and_nothing_on_stderr(tmp_path, capfd):
+    """urdfdom prints its parse errors to file descriptor 2; they go into our error instead."""
+    bad = tmp_path / "bad.urdf"
+    bad.write_text('<robot name="r"><link name="a"/><joint name="j" type="revolute">'
+                   '<parent link="a"/><child link="missing"/></joint></robot>')
+    with pytest.raises(InvalidInputError) as info:
+        load_robot(bad)
+    out, err = capfd.readouterr()
+    assert err == "" and out == ""
+    assert str(bad) in str(info.value)
+    # the descriptor is back: C-level writes reach stderr again
+    import os
+
+    os.write(2, b"after\n")
+    assert capfd.readouterr().err == "after\n"

@@ -9,7 +9,7 @@ import time
 import pytest
 
 from stereotrack.errors import InvalidInputError
-from stereotrack.rsi.realtime import cpu_latency_request, realtime_priority
+from stereotrack.rsi.realtime import cpu_affinity, cpu_latency_request, realtime_priority
 from stereotrack.rsi.stall_watch import Stall, StallReport, late_in_stalls, watch_stalls
 
 
@@ -50,6 +50,23 @@ def test_realtime_priority_rejects_a_bad_priority(bad):
 def test_realtime_priority_none_changes_nothing():
     with realtime_priority(None) as on:
         assert not on
+
+
+def test_cpu_affinity_pins_in_the_block_and_restores_after():
+    import os
+
+    before = os.sched_getaffinity(0)
+    cpu = min(before)
+    with cpu_affinity(cpu) as pinned:
+        assert pinned and os.sched_getaffinity(0) == {cpu}
+    assert os.sched_getaffinity(0) == before
+    with cpu_affinity(None) as pinned:
+        assert not pinned and os.sched_getaffinity(0) == before
+    with pytest.raises(InvalidInputError), cpu_affinity(max(before) + 1000):
+        pass
+    with pytest.raises(InvalidInputError), cpu_affinity(-1):
+        pass
+    assert os.sched_getaffinity(0) == before
 
 
 def test_stall_watch_sees_a_stall_of_its_own_process():

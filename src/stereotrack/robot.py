@@ -15,6 +15,12 @@ from a link (``camera_link="link_6", T_link_camera=...``: the hand-eye calibrati
 
 from __future__ import annotations
 
+import logging
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
@@ -23,6 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from stereotrack.errors import InvalidInputError, JointLimitError, UnknownNameError
+
+log = logging.getLogger(__name__)
 
 __all__ = ["KNOWN_ROBOTS", "CameraState", "Robot", "load_robot"]
 
@@ -202,13 +210,43 @@ def load_robot(
         if not path.suffix == ".urdf" or not path.is_file():
             raise UnknownNameError("robot (name or .urdf file)", key, sorted(KNOWN_ROBOTS))
         _check_urdf_xml(path)
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except ValueError as exc:  # pinocchio's answer to a file it cannot parse
-            raise InvalidInputError("robot URDF", "a valid URDF model", f"{path}: {exc}") from None
+        with _stderr_captured() as urdfdom_said:
+            try:
+                model = pin.buildModelFromUrdf(str(path))
+            except ValueError as exc:  # pinocchio's answer to a file it cannot parse
+                failure: ValueError | None = exc
+            else:
+                failure = None
+        if failure is not None:
+            said = "; ".join(urdfdom_said())
+            raise InvalidInputError("robot URDF", "a valid URDF model",
+                                    f"{path}: {failure}" + (f" ({said})" if said else "")
+                                    ) from None
         label = path.stem
     return Robot(model, camera_frame, camera_link=camera_link, T_link_camera=T_link_camera,
                  T_world_base=T_world_base, name=label)
+
+
+@contextmanager
+def _stderr_captured() -> Iterator[Callable[[], list[str]]]:
+    """Collect what C++ code writes to file descriptor 2 inside the block (urdfdom prints its
+    parse errors there, before pinocchio raises) instead of letting it reach the terminal; yields
+    a function returning the lines (valid after the block)."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode("utf-8", "replace")
+            lines.extend(line.strip() for line in text.splitlines() if line.strip())
+    for line in lines:
+        log.debug("urdfdom: %s", line)
 
 
 def _check_urdf_xml(path: Path) -> None:

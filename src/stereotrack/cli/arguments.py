@@ -1,6 +1,7 @@
-"""Checks of command-line values shared by the commands: seeds, and output paths.
+"""Checks of command-line values shared by the commands: seeds, ports, and output paths.
 
-``seed`` is an argparse ``type`` (a bad value is argparse's usage error, exit 2). The path
+``seed`` and ``tcp_port`` are argparse ``type``s (a bad value is argparse's usage error, exit 2,
+before any work). The path
 checks run at the start of a command, before any work, so that a run of minutes does not end
 in a traceback because its output cannot be written; they raise
 :class:`~stereotrack.errors.InvalidInputError` naming the option.
@@ -11,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["output_dir", "output_file", "seed"]
+__all__ = ["output_dir", "output_file", "seed", "tcp_port"]
 
 
 def seed(text: str) -> int:
@@ -22,6 +23,17 @@ def seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def tcp_port(text: str) -> int:
+    """A TCP port to listen on: 0..65535 (0: any free port)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port 0..65535, got {text!r}")
     return value
 
 

@@ -9,6 +9,8 @@ import sys
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
+from stereotrack.cli.arguments import tcp_port
+
 __all__ = ["register"]
 
 _MODES = ("absolute", "relative")
@@ -118,6 +120,7 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="poll instead of sleeping from MS before the next datagram is due")
     s.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
                    help=_CPU_LATENCY_HELP)
+    s.add_argument("--cpu", type=int, default=None, metavar="N", help="serve on CPU N only")
     s.set_defaults(func=_serve)
 
 
@@ -157,7 +160,8 @@ def _register_demo(rsi: argparse._SubParsersAction) -> None:
     _cell_options(d, duration=20.0)
     d.add_argument("--view", action="store_true",
                    help="show the cell in the browser viewer (extra 'view')")
-    d.add_argument("--port", type=int, default=8080, help="viewer port on 127.0.0.1 (--view)")
+    d.add_argument("--port", type=tcp_port, default=8080,
+                   help="viewer port on 127.0.0.1 (--view)")
     d.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
     d.set_defaults(func=_demo)
 
@@ -185,6 +189,8 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
                    help="the server polls instead of sleeping from MS before a datagram")
     p.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
                    help=_CPU_LATENCY_HELP)
+    p.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="run the server and both emulated robots on CPU N only")
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -209,7 +215,8 @@ def _serve(args: argparse.Namespace) -> int:
         leader_base_rpy_deg=tuple(args.leader_base_rpy_deg),
         leader_point_m=tuple(args.leader_point_m), leader_address=args.leader_address,
         leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority,
-        poll_ahead_s=args.poll_ahead_ms / 1e3, cpu_latency_us=args.cpu_latency_us)
+        poll_ahead_s=args.poll_ahead_ms / 1e3, cpu_latency_us=args.cpu_latency_us,
+        cpu=args.cpu)
     with open_server(settings) as server:
         host, port = server.endpoint.address
         print(f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True)
@@ -273,7 +280,7 @@ def _run_cell(args: argparse.Namespace, live_every: int) -> int:
         config = CellConfig(cycle_ms=args.cycle_ms, duration_s=args.duration_s,
                             mode=Mode(args.mode), speed_fraction=args.speed_fraction,
                             rt_priority=args.rt_priority, poll_ahead_s=args.poll_ahead_ms / 1e3,
-                            cpu_latency_us=args.cpu_latency_us,
+                            cpu_latency_us=args.cpu_latency_us, cpu=args.cpu,
                             busy_cores=getattr(args, "busy_cores", 0))
         report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0)
     print(report.format_text())

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from stereotrack.cli.arguments import output_dir, seed
+from stereotrack.cli.arguments import output_dir, seed, tcp_port
 
 __all__ = ["add_sim_arguments", "config_from_args", "register"]
 
@@ -63,7 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--view", action="store_true",
                    help="play the run back in the browser viewer (extra 'view'; Ctrl-C stops)")
-    p.add_argument("--port", type=int, default=8080, help="viewer port on 127.0.0.1 (--view)")
+    p.add_argument("--port", type=tcp_port, default=8080,
+                   help="viewer port on 127.0.0.1 (--view)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
     p.add_argument("--view-seconds", type=float, default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=run)

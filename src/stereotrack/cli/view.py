@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from stereotrack.cli.arguments import tcp_port
+
 __all__ = ["DEMO_SCRIPT", "register"]
 
 INPUTS = ("none", "keyboard", "gamepad", "scripted")
@@ -28,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Needs the 'view' extra (and 'teleop' for a gamepad).")
     add_sim_arguments(p)
     p.set_defaults(scenario="tracking")
-    p.add_argument("--port", type=int, default=8080,
+    p.add_argument("--port", type=tcp_port, default=8080,
                    help="TCP port on 127.0.0.1 (default 8080; 0: any free port)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser")
     p.add_argument("--input", default="none", choices=INPUTS,

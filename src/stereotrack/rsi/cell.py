@@ -64,6 +64,8 @@ class CellConfig:
     """Run the independent stall witness (one 1 ms sleeper per CPU)."""
     busy_cores: int = 0
     """Keep this many CPUs busy during the run (ordinary processes spinning, not pinned)."""
+    cpu: int | None = None
+    """Run the server and both emulated robots on this CPU only (None: anywhere)."""
 
     def __post_init__(self) -> None:  # before any process starts
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
@@ -75,6 +77,13 @@ class CellConfig:
             raise InvalidInputError("rt priority", "an integer 1..99", repr(self.rt_priority))
         if not (isinstance(self.busy_cores, int) and 0 <= self.busy_cores <= 64):
             raise InvalidInputError("busy_cores", "an integer 0..64", repr(self.busy_cores))
+        if self.cpu is not None:
+            import os
+
+            cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else {self.cpu}
+            if not (isinstance(self.cpu, int) and self.cpu in cpus):
+                raise InvalidInputError("cpu", f"one of this process's CPUs {sorted(cpus)}",
+                                        repr(self.cpu))
         if self.cpu_latency_us is not None and not (isinstance(self.cpu_latency_us, int)
                                                     and self.cpu_latency_us >= 0):
             raise InvalidInputError("cpu_latency_us", "an integer >= 0 (or none)",
@@ -210,7 +219,7 @@ def _report_dict(r: EmulatorReport) -> dict[str, Any]:
 
 def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, stop: Any,
                    conn: Any, max_duration_s: float, rt_priority: int | None,
-                   phase_s: float) -> None:
+                   phase_s: float, cpu: int | None) -> None:
     from stereotrack.rsi.emulator import build_emulated_robot, run_emulator
 
     emulated = build_emulated_robot(config)
@@ -219,7 +228,7 @@ def _emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, sto
         conn.send(None)
         return
     conn.send(run_emulator(emulated, target, duration_s=max_duration_s, should_stop=stop.is_set,
-                           rt_priority=rt_priority, phase_s=phase_s))
+                           rt_priority=rt_priority, phase_s=phase_s, cpu=cpu))
 
 
 def _witness_main(cpu: int, go: Any, stop: Any, conn: Any, max_duration_s: float,
@@ -260,7 +269,7 @@ def run_cell(config: CellConfig,
         speed_fraction=config.speed_fraction, gain_per_s=config.gain_per_s,
         leader_base_xyz_m=config.leader_base_xyz_m,
         leader_base_rpy_deg=config.leader_base_rpy_deg, rt_priority=config.rt_priority,
-        poll_ahead_s=config.poll_ahead_s, cpu_latency_us=config.cpu_latency_us)
+        poll_ahead_s=config.poll_ahead_s, cpu_latency_us=config.cpu_latency_us, cpu=config.cpu)
     follower_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=config.mode,
                                   q0_deg=config.follower_q0_deg, servo_lag_s=config.servo_lag_s)
     leader_cfg = EmulatorConfig(cycle_ms=config.cycle_ms, mode=Mode.ABSOLUTE,
@@ -286,7 +295,8 @@ def run_cell(config: CellConfig,
             parent, child = ctx.Pipe()
             p = ctx.Process(target=_emulator_main, name=f"rsi-{role}", daemon=True,
                             args=(cfg, targets[role], go, stop, child,
-                                  config.duration_s + 30.0, config.rt_priority, phase))
+                                  config.duration_s + 30.0, config.rt_priority, phase,
+                                  config.cpu))
             p.start()
             procs[role] = (p, parent)
         for cpu in _witness_cpus() if config.stall_watch else []:

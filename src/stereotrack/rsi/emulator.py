@@ -24,7 +24,7 @@ from collections.abc import Callable
 
 from stereotrack.errors import InvalidInputError
 from stereotrack.rsi.emulated_robot import EmulatedRobot, EmulatorConfig, EmulatorReport
-from stereotrack.rsi.realtime import realtime_priority
+from stereotrack.rsi.realtime import cpu_affinity, realtime_priority
 from stereotrack.rsi.stats import SampleRing
 from stereotrack.rsi.udp import UdpEndpoint
 
@@ -55,11 +55,13 @@ def run_emulator(
     bind_host: str = "127.0.0.1",
     rt_priority: int | None = None,
     phase_s: float = 0.0,
+    cpu: int | None = None,
 ) -> EmulatorReport:
     """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
     cycle) says so; returns the robot's report. ``phase_s`` delays the first tick (two real
     controllers do not share a clock). A cycle left unanswered when ``should_stop()`` turns true
-    during it is abandoned, not counted late (the server of a cell stops before its leader)."""
+    during it is abandoned, not counted late (the server of a cell stops before its leader).
+    ``cpu``: run on this CPU only."""
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise InvalidInputError("duration_s", "a finite duration > 0 s (or none)", f"{duration_s}")
     if target[1] == 0:
@@ -69,8 +71,9 @@ def run_emulator(
     gc.collect()
     gc.freeze()
     try:
-        return _run(emulated, target, T, rtt, duration_s, should_stop, bind_host, rt_priority,
-                    phase_s)
+        with cpu_affinity(cpu):
+            return _run(emulated, target, T, rtt, duration_s, should_stop, bind_host,
+                        rt_priority, phase_s)
     finally:
         gc.unfreeze()
 

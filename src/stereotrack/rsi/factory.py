@@ -72,6 +72,7 @@ class ServeSettings:
     rt_priority: int | None = None
     poll_ahead_s: float = 0.0
     cpu_latency_us: int | None = 0
+    cpu: int | None = None
 
 
 RSI_CYCLES_S = (0.004, 0.012)
@@ -151,7 +152,7 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
                                 "--target-udp", f"{sum(sources)}")
     options = ServerOptions(duration_s=settings.duration_s, rt_priority=settings.rt_priority,
                             poll_ahead_s=settings.poll_ahead_s,
-                            cpu_latency_us=settings.cpu_latency_us)
+                            cpu_latency_us=settings.cpu_latency_us, cpu=settings.cpu)
     for name, host in (("robot address", settings.robot_address),
                        ("leader address", settings.leader_address)):
         if host is not None:

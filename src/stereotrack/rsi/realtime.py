@@ -15,7 +15,10 @@ takes 2-5 ms to run again dozens of times a minute, enough to miss a 4 ms cycle.
 costs power, not CPU time for other processes. The request is system-wide and ends when the file
 is closed (also when the process dies).
 
-Where either setting is not available (not Linux, not permitted) it logs a warning and the block
+``cpu_affinity(n)`` keeps the process on CPU n for the block (as on a core set aside for it):
+the kernel then places other work on the other CPUs.
+
+Where a setting is not available (not Linux, not permitted) it logs a warning and the block
 runs as before.
 """
 
@@ -29,7 +32,7 @@ from contextlib import contextmanager
 
 from stereotrack.errors import InvalidInputError
 
-__all__ = ["CPU_LATENCY_DEVICE", "cpu_latency_request", "realtime_priority"]
+__all__ = ["CPU_LATENCY_DEVICE", "cpu_affinity", "cpu_latency_request", "realtime_priority"]
 
 log = logging.getLogger(__name__)
 
@@ -90,3 +93,26 @@ def cpu_latency_request(latency_us: int | None,
         yield True
     finally:
         os.close(fd)
+
+
+@contextmanager
+def cpu_affinity(cpu: int | None) -> Iterator[bool]:
+    """Run the calling process on CPU ``cpu`` inside the block (None: unchanged). Yields whether
+    it is pinned."""
+    if cpu is None:
+        yield False
+        return
+    if not (isinstance(cpu, int) and cpu >= 0):
+        raise InvalidInputError("cpu", "a CPU number >= 0", repr(cpu))
+    if not hasattr(os, "sched_setaffinity"):
+        log.warning("CPU affinity is not available on this platform")
+        yield False
+        return
+    previous = os.sched_getaffinity(0)
+    if cpu not in previous:
+        raise InvalidInputError("cpu", f"one of this process's CPUs {sorted(previous)}", str(cpu))
+    os.sched_setaffinity(0, {cpu})
+    try:
+        yield True
+    finally:
+        os.sched_setaffinity(0, previous)

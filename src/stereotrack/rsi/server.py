@@ -36,7 +36,7 @@ from types import FrameType
 from typing import NamedTuple
 
 from stereotrack.errors import InvalidInputError
-from stereotrack.rsi.realtime import cpu_latency_request, realtime_priority
+from stereotrack.rsi.realtime import cpu_affinity, cpu_latency_request, realtime_priority
 from stereotrack.rsi.session import FollowerSession
 from stereotrack.rsi.stats import StatsSummary
 from stereotrack.rsi.udp import UdpEndpoint
@@ -62,6 +62,8 @@ class ServerOptions:
     CPU, more when datagrams come late; use it with ``rt_priority`` on a dedicated core."""
     cpu_latency_us: int | None = 0
     """Hold this CPU wake-up latency request while serving (None: no request)."""
+    cpu: int | None = None
+    """Serve on this CPU only (None: wherever the kernel puts it)."""
 
     def __post_init__(self) -> None:
         if self.duration_s is not None and not (math.isfinite(self.duration_s)
@@ -145,8 +147,8 @@ class RsiServer:
         gc.collect()
         gc.freeze()
         try:
-            with stop_signals(session.request_stop), realtime_priority(opts.rt_priority), \
-                    cpu_latency_request(opts.cpu_latency_us):
+            with stop_signals(session.request_stop), cpu_affinity(opts.cpu), \
+                    realtime_priority(opts.rt_priority), cpu_latency_request(opts.cpu_latency_us):
                 self._loop(fds, fd, should_stop, on_live, live_interval_s, on_start, opts)
         finally:
             gc.unfreeze()
