@@ -51,7 +51,8 @@ class StallReport:
 
     def to_dict(self) -> dict[str, Any]:
         return {"period_s": self.period_s, "threshold_s": self.threshold_s,
-                "duration_s": self.duration_s, "count": len(self.stalls),
+                "duration_s": self.duration_s, "clock_start_s": self.clock_start_s,
+                "count": len(self.stalls),
                 "longest_ms": round(self.longest_ms, 3),
                 "stalls": [[round(s.t_s, 4), round(s.late_ms, 3), s.cpu] for s in self.stalls]}
 
