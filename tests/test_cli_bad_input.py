@@ -62,6 +62,8 @@ CASES = [
     ["rsi", "serve", "--target-m", "1", "0", "1", "--period-ms", "7", "--listen", "127.0.0.1:0"],
     ["rsi", "bench", "--duration-s", "0.5", "--busy-cores", "-1"],
     ["rsi", "bench", "--duration-s", "0.5", "--cpu", "4096"],
+    ["rsi", "bench", "--duration-s", "0.5", "--cpu-latency-us", "3000000000"],
+    ["rsi", "serve", "--target-m", "1", "0", "1", "--cpu", "4096", "--listen", "127.0.0.1:0"],
     ["rsi", "bench", "--duration-s", "0.5", "--cpu-latency-us", "-5"],
     ["rsi", "bench", "--duration-s", "0.5", "--cpu-latency-us", "soon"],
     ["rsi", "bench", "--duration-s", "0.5", "--stats-json", "{file}/x.json"],

@@ -240,16 +240,22 @@ def test_invalid_leader_samples_stand_in_briefly_then_hold_still(caplog):
 
     cell = paper_cell()
     model = cell_collision_model(cell.follower, cell.leader)
-    q_leader = np.radians([0.0, -90.0, 90.0, 0.0, 90.0, 0.0])
+    q_leader = np.radians([40.0, -60.0, 100.0, 0.0, 30.0, 0.0])  # not the model's rest pose
     samples = iter([q_leader] * 2 + [np.full(6, np.nan)] * 12 + [np.zeros(5)] + [q_leader] * 2)
     pointing = PointingController(cell.follower, make_task("stereographic"))
     T = pointing.period_s
     safe = SafePointingController(pointing, model, leader_source=lambda: next(samples),
                                   leader_stale_s=10 * T)
     q = align(pointing, Q_HOME, TARGET) + np.radians([5.0, 0, 0, 0, 0, 0])
+    distances = []
     with caplog.at_level(logging.WARNING):
-        statuses = [safe.step_unchecked(q, TARGET, None) for _ in range(17)]
+        statuses = []
+        for _ in range(17):
+            statuses.append(safe.step_unchecked(q, TARGET, None))
+            distances.append(safe.last.min_distance_m)
     moving = [np.linalg.norm(s.q_dot_rad_s) > 1e-6 for s in statuses]
+    # the stand-in is the last valid leader (same q, same leader: the same distance)
+    assert np.isfinite(distances[1]) and distances[2:12] == [distances[1]] * 10
     # 2 valid, 10 invalid within the stale time (last valid joints), 2 NaN + 1 bad shape: hold
     assert moving[:12] == [True] * 12
     for s in statuses[12:15]:
@@ -274,3 +280,27 @@ def test_a_leader_source_that_never_gives_valid_joints_holds_from_the_first_cycl
     assert step.status is ControlStatus.OBSTACLE_UNKNOWN and np.all(step.q_dot_rad_s == 0.0)
     with pytest.raises(InvalidInputError):
         SafePointingController(pointing, model, leader_stale_s=float("nan"))
+
+
+def test_a_leader_source_that_reuses_its_buffer_cannot_spoil_the_stand_in():
+    """The source writes NaN into the array it returned before: the stand-in is a copy."""
+    from stereotrack.collision import cell_collision_model
+
+    cell = paper_cell()
+    model = cell_collision_model(cell.follower, cell.leader)
+    buffer = np.radians([40.0, -60.0, 100.0, 0.0, 30.0, 0.0])
+    calls = []
+
+    def source():  # noqa: ANN202
+        calls.append(1)
+        if len(calls) > 1:
+            buffer[:] = np.nan
+        return buffer
+
+    pointing = PointingController(cell.follower, make_task("stereographic"))
+    safe = SafePointingController(pointing, model, leader_source=source)
+    q = align(pointing, Q_HOME, TARGET)
+    for _ in range(4):
+        safe.step_unchecked(q, TARGET, None)
+        assert np.all(np.isfinite(safe.distances.distances_m()))
+        assert np.isfinite(safe.last.min_distance_m)

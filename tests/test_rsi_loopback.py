@@ -225,15 +225,17 @@ def test_bench_with_a_busy_core_runs_the_stall_witness_on_every_cpu(capsys, tmp_
     assert d["config"]["busy_cores"] == 1 and d["config"]["cpu_latency_us"] == 0
     watch = d["stall_watch"]
     cpus = os.sched_getaffinity(0)
-    assert len(watch) == len(cpus)
-    for w in watch:  # one witness per CPU, each stall labelled with its witness's CPU
-        assert len({s[2] for s in w["stalls"]}) <= 1 and all(s[2] in cpus for s in w["stalls"])
+    assert sorted(w["cpu"] for w in watch) == sorted(cpus)  # one witness pinned to each CPU
+    for w in watch:
+        assert all(s[2] == w["cpu"] for s in w["stalls"])
+        assert w["realtime"] is (os.geteuid() == 0)  # SCHED_FIFO where permitted
     assert all(1.0 < w["duration_s"] < 10.0 for w in watch)
-    assert set(d["late_in_stalls"]) == {"follower", "leader"}
+    a = d["late_in_stalls"]
+    assert 0.0 <= a["covered_fraction"] <= 1.0
     for role in ("follower", "leader"):
         r = d[role]
         assert len(r["late_at_s"]) == min(r["late"], 1000)
-        assert d["late_in_stalls"][role] <= r["late"]
+        assert a[f"{role}_late"] <= r["late"]
     assert "machine stalls" in out and "1 core(s) kept busy" in out
 
 

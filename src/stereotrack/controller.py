@@ -37,7 +37,8 @@ from stereotrack.secondary import SecondaryTask, secondary_terms, solve_secondar
 from stereotrack.tasks.base import Task, pointing_angle_rad
 from stereotrack.validation import finite_vector
 
-__all__ = ["ControlStatus", "ControlStep", "PointingController", "validated_step_inputs"]
+__all__ = ["HELD_STATUSES", "ControlStatus", "ControlStep", "PointingController",
+           "validated_step_inputs"]
 
 
 class ControlStatus(StrEnum):
@@ -51,6 +52,11 @@ class ControlStatus(StrEnum):
     OBSTACLE_UNKNOWN = "obstacle_unknown"
     """A moving obstacle's position (the leader's joints) is missing or invalid: held still
     (the collision-avoiding controller only)."""
+
+
+HELD_STATUSES = (ControlStatus.TARGET_AT_CAMERA, ControlStatus.TASK_UNDEFINED,
+                 ControlStatus.OBSTACLE_UNKNOWN)
+"""The statuses of a cycle in which the controller held the robot still."""
 
 
 class ControlStep(NamedTuple):

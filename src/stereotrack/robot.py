@@ -231,11 +231,23 @@ def load_robot(
 def _stderr_captured() -> Iterator[Callable[[], list[str]]]:
     """Collect what C++ code writes to file descriptor 2 inside the block (urdfdom prints its
     parse errors there, before pinocchio raises) instead of letting it reach the terminal; yields
-    a function returning the lines (valid after the block)."""
+    a function returning the lines (valid after the block). While it runs, the whole process's
+    fd 2 goes to the capture (model loading is not a real-time path). Where fd 2 cannot be
+    redirected (closed, no temporary file), nothing is captured."""
     lines: list[str] = []
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as sink:
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield lambda: lines
+        return
+    try:
+        sink = tempfile.TemporaryFile()  # noqa: SIM115 - closed by the with below
+    except OSError:
+        os.close(saved)
+        yield lambda: lines
+        return
+    with sink:
         os.dup2(sink.fileno(), 2)
         try:
             yield lambda: lines
@@ -245,8 +257,8 @@ def _stderr_captured() -> Iterator[Callable[[], list[str]]]:
             sink.seek(0)
             text = sink.read().decode("utf-8", "replace")
             lines.extend(line.strip() for line in text.splitlines() if line.strip())
-    for line in lines:
-        log.debug("urdfdom: %s", line)
+            for line in lines:
+                log.debug("urdfdom: %s", line)
 
 
 def _check_urdf_xml(path: Path) -> None:

@@ -33,12 +33,14 @@ def _cpu_latency(text: str) -> int | None:
     """--cpu-latency-us: microseconds >= 0, or 'off' for no request."""
     if text.strip().lower() == "off":
         return None
+    limit = 2**31 - 1  # the kernel's 32-bit request
     try:
         value = int(text)
     except ValueError:
         value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected microseconds >= 0 or 'off', got {text!r}")
+    if not 0 <= value <= limit:
+        raise argparse.ArgumentTypeError(f"expected microseconds 0..{limit} or 'off', got "
+                                         f"{text!r}")
     return value
 
 

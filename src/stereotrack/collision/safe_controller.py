@@ -222,8 +222,8 @@ class SafePointingController(ControllerWrapper):
     def _take_leader_sample(self, sample: object) -> bool:
         """Use a leader_source sample; False when the follower must hold (module docstring)."""
         n = self.collision.n_leader
-        try:
-            q = np.asarray(sample, dtype=float)
+        try:  # a copy: a source may reuse (and later spoil) its buffer
+            q = np.array(sample, dtype=float)
             valid = q.shape == (n,) and bool(np.all(np.isfinite(q)))
         except (TypeError, ValueError):
             valid = False

@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from stereotrack.controller import ControlStatus
+from stereotrack.controller import HELD_STATUSES
 from stereotrack.report.section import Section, Size, markdown_table
 from stereotrack.robot import load_robot
 from stereotrack.sim import STATUS_CODES, SimConfig, make_controller
@@ -57,8 +57,7 @@ class CompareResult(NamedTuple):
 
 def _classify(angle_rad: np.ndarray, status: np.ndarray) -> np.ndarray:
     deg = np.degrees(angle_rad)
-    held = np.isin(status, [STATUS_CODES[ControlStatus.TASK_UNDEFINED],
-                            STATUS_CODES[ControlStatus.TARGET_AT_CAMERA]])
+    held = np.isin(status, [STATUS_CODES[s] for s in HELD_STATUSES])
     out = np.full(deg.shape, OUTCOMES.index("stuck"), dtype=np.int8)
     out[deg < CONVERGED_DEG] = OUTCOMES.index("converged")
     out[deg > WRONG_DEG] = OUTCOMES.index("settled_wrong")

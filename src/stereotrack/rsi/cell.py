@@ -8,31 +8,36 @@ followed through its forward kinematics; the follower is driven. After ``duratio
 server brakes the follower to rest and sends Stop; then the leader is stopped.
 
 Must-show checks (:meth:`CellReport.checks`): reply latency p99 under 0.5 ms, no late packet
-counted by either robot, no commanded step beyond the speed limits, no robot fault.
+counted by either robot, none the server's (the robot's count less the emulator's own
+overruns), no commanded step beyond the speed limits, no robot fault; and every late packet
+within a machine stall.
 
 Beside them runs an independent witness of machine stalls (:mod:`stereotrack.rsi.stall_watch`,
-one idle 1 ms sleeper per CPU): the report says how many of the robots' late cycles fall
-within a stall of the machine itself, when no process could have answered.
+one idle 1 ms sleeper per CPU at real-time priority): the report says how many of the robots'
+late cycles fall within a stall of the machine itself, when no process could have answered,
+and how much of the run the stalls cover (the chance level). ``busy_cores`` adds ordinary load.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import multiprocessing as mp
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.rsi.codec import Mode
 from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
 from stereotrack.rsi.factory import ServeSettings, open_server
+from stereotrack.rsi.realtime import check_cpu, check_cpu_latency
 from stereotrack.rsi.server import LiveFigures
-from stereotrack.rsi.stall_watch import StallReport, late_in_stalls
+from stereotrack.rsi.stall_watch import StallReport, late_in_stalls, stall_windows
 from stereotrack.rsi.stats import StatsSummary
 
-__all__ = ["CellConfig", "CellReport", "run_cell"]
+__all__ = ["REPLY_P99_LIMIT_US", "CellConfig", "CellReport", "StallAttribution", "run_cell"]
 
 log = logging.getLogger(__name__)
 
@@ -77,17 +82,18 @@ class CellConfig:
             raise InvalidInputError("rt priority", "an integer 1..99", repr(self.rt_priority))
         if not (isinstance(self.busy_cores, int) and 0 <= self.busy_cores <= 64):
             raise InvalidInputError("busy_cores", "an integer 0..64", repr(self.busy_cores))
-        if self.cpu is not None:
-            import os
+        check_cpu(self.cpu)
+        check_cpu_latency(self.cpu_latency_us)
 
-            cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else {self.cpu}
-            if not (isinstance(self.cpu, int) and self.cpu in cpus):
-                raise InvalidInputError("cpu", f"one of this process's CPUs {sorted(cpus)}",
-                                        repr(self.cpu))
-        if self.cpu_latency_us is not None and not (isinstance(self.cpu_latency_us, int)
-                                                    and self.cpu_latency_us >= 0):
-            raise InvalidInputError("cpu_latency_us", "an integer >= 0 (or none)",
-                                    repr(self.cpu_latency_us))
+class StallAttribution(NamedTuple):
+    """The robots' late cycles that fall within a witnessed stall (stall_watch.stall_windows)."""
+
+    follower_late: int
+    leader_late: int
+    covered_fraction: float
+    """Share of the run the stall windows cover: the chance level for a late cycle."""
+    witness_realtime: bool
+    """Every witness ran with real-time priority (else the attribution proves nothing)."""
 
 
 @dataclass(frozen=True)
@@ -103,24 +109,33 @@ class CellReport:
     stalls: tuple[StallReport, ...] = ()
     """The stall witness's reports, one per CPU (empty without it)."""
 
-    def _late_all_in_stalls(self) -> bool:
-        within = self.late_in_stalls()
-        return all(r.late == 0 or (name in within and within[name] == r.late
-                                   and r.late <= len(r.late_at_s))
-                   for name, r in (("follower", self.follower), ("leader", self.leader))
-                   if r is not None)
-
-    def late_in_stalls(self) -> dict[str, int]:
-        """Per robot: how many of its late cycles fall within a machine stall (from a cycle
-        before the stall to a cycle after it; None-free: robots without a clock are left out)."""
+    def stall_attribution(self) -> StallAttribution | None:
+        """The robots' late cycles against the witnessed stalls (None without the witness)."""
+        if not self.stalls:
+            return None
         T = self.config.cycle_ms / 1e3
-        out = {}
-        for name, r in (("follower", self.follower), ("leader", self.leader)):
-            if r is None or r.clock_start_s is None or not self.stalls:
+        windows = stall_windows(self.stalls, cycle_s=T)
+        counts = []
+        for r in (self.follower, self.leader):
+            if r is None or r.clock_start_s is None:
+                counts.append(0)
                 continue
-            late_clock = [r.clock_start_s + t for t in r.late_at_s]
-            out[name] = late_in_stalls(late_clock, self.stalls, margin_s=T + 1e-3)
-        return out
+            counts.append(late_in_stalls([r.clock_start_s + t for t in r.late_at_s], windows))
+        run_start = min(r.clock_start_s for r in self.stalls)
+        run_end = max(r.clock_start_s + r.duration_s for r in self.stalls)
+        covered = sum(max(0.0, min(b, run_end) - max(a, run_start)) for a, b in windows)
+        run_s = run_end - run_start
+        return StallAttribution(counts[0], counts[1], covered / run_s if run_s > 0 else 0.0,
+                                all(r.realtime for r in self.stalls))
+
+    def _late_all_in_stalls(self) -> bool:
+        a = self.stall_attribution()
+        if a is None or not a.witness_realtime:
+            return all(r.late == 0 for r in (self.follower, self.leader) if r is not None)
+        return all(r.late <= len(r.late_at_s) and within == r.late
+                   for r, within in ((self.follower, a.follower_late), (self.leader,
+                                                                        a.leader_late))
+                   if r is not None)
 
     def checks(self) -> dict[str, bool]:
         robots = [r for r in (self.follower, self.leader) if r is not None]
@@ -131,7 +146,7 @@ class CellReport:
                 len(robots) == 2 and all(r.late == 0 for r in robots),
             "no late answer from the server (robot Delay less the emulators' own overruns)":
                 len(robots) == 2 and all(r.late - r.overruns == 0 for r in robots),
-            "every late packet within a machine stall (independent witness)":
+            "every late packet within a machine stall (real-time witness)":
                 len(robots) == 2 and self._late_all_in_stalls(),
             "no command beyond the speed limits":
                 len(robots) == 2 and all(r.max_speed_ratio <= 1.0 for r in robots),
@@ -146,7 +161,8 @@ class CellReport:
                 "angle_error_deg": [list(x) for x in self.angle_error_deg],
                 "machine": dict(self.machine),
                 "stall_watch": [r.to_dict() for r in self.stalls],
-                "late_in_stalls": self.late_in_stalls(),
+                "late_in_stalls": (None if (a := self.stall_attribution()) is None
+                                   else a._asdict()),
                 "checks": self.checks()}
 
     def format_text(self) -> str:
@@ -173,16 +189,22 @@ class CellReport:
                          f"CPU busy {self.machine['cpu_busy_fraction']:.0%} (all processes, all "
                          f"cores, sampled at the kernel's tick, which a 4 ms cycle can alias), "
                          f"hypervisor steal {self.machine['cpu_steal_fraction']:.2%}")
-        if self.stalls:
+        a = self.stall_attribution()
+        if a is not None:
             every = [x for r in self.stalls for x in r.stalls]
             over = sum(1 for x in every if x.late_ms > self.config.cycle_ms)
-            lines.append(f"machine stalls (an idle 1 ms sleeper on each of {len(self.stalls)} CPUs"
-                         f" woke > 1 ms late): {len(every)}, {over} of them longer than a cycle,"
-                         f" longest {max((x.late_ms for x in every), default=0.0):.1f} ms")
-            within = self.late_in_stalls()
-            for name, r in (("follower", self.follower), ("leader", self.leader)):
-                if r is not None and name in within and r.late:
-                    lines.append(f"{name}: {within[name]} of its {r.late} late cycles fall within"
+            kind = ("a real-time" if a.witness_realtime else
+                    "an ordinary-priority (not permitted: real-time; its stalls include other "
+                    "processes' load)")
+            lines.append(f"machine stalls ({kind} 1 ms sleeper on each of {len(self.stalls)} "
+                         f"CPUs woke > 1 ms late): {len(every)}, {over} of them longer than a "
+                         f"cycle, longest {max((x.late_ms for x in every), default=0.0):.1f} ms;"
+                         f" they and a cycle before each cover {a.covered_fraction:.1%} of the"
+                         f" run")
+            for name, r, within in (("follower", self.follower, a.follower_late),
+                                    ("leader", self.leader, a.leader_late)):
+                if r is not None and r.late:
+                    lines.append(f"{name}: {within} of its {r.late} late cycles fall within"
                                  f" a machine stall")
         lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in self.checks().items()]
         return "\n".join(lines)
@@ -240,16 +262,48 @@ def _witness_main(cpu: int, go: Any, stop: Any, conn: Any, max_duration_s: float
     if not go.wait(_START_TIMEOUT_S):
         conn.send(None)
         return
-    with realtime_priority(rt_priority):
-        conn.send(watch_stalls(max_duration_s, cpu=cpu, should_stop=stop.is_set))
+    with realtime_priority(rt_priority) as realtime:
+        report = watch_stalls(max_duration_s, cpu=cpu, should_stop=stop.is_set)
+    conn.send(dataclasses.replace(report, realtime=realtime))
 
 
 def _busy_main(go: Any, stop: Any) -> None:
     """From ``go`` spin until ``stop`` is set: one CPU's worth of ordinary load."""
-    go.wait(_START_TIMEOUT_S)
+    if not go.wait(_START_TIMEOUT_S):
+        return
     while not stop.is_set():
         for _ in range(100_000):
             pass
+
+
+def _start(ctx: Any, target: Callable[..., None], name: str, head: tuple, tail: tuple
+           ) -> tuple[Any, Any]:
+    """Start ``target(*head, child_conn, *tail)`` in a daemon process; (process, parent conn).
+    The parent's copy of the child's end is closed, so a child that dies is seen at once."""
+    parent, child = ctx.Pipe()
+    proc = ctx.Process(target=target, name=name, daemon=True, args=(*head, child, *tail))
+    try:
+        proc.start()
+    finally:
+        child.close()
+    return proc, parent
+
+
+def _end(procs: list[Any]) -> None:
+    """Join every process (they end on ``stop``); terminate the ones that do not."""
+    for proc in procs:
+        if proc.pid is not None:
+            proc.join(5.0)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+            proc.join(1.0)
+
+
+def _witness_priority(rt_priority: int | None) -> int:
+    """SCHED_FIFO for the witness, above the cell's own real-time processes: ordinary load (a
+    busy core) must not look like a machine stall to it."""
+    return min(99, (rt_priority or 0) + 1)
 
 
 def _witness_cpus() -> list[int]:
@@ -285,32 +339,27 @@ def run_cell(config: CellConfig,
         if on_live is not None:
             on_live(f)
 
+    procs: dict[str, tuple[Any, Any]] = {}
+    busy: list[Any] = []
     with open_server(settings) as server:
         targets = {"follower": server.endpoint.address,
                    "leader": server.session.source.endpoint.address}  # type: ignore[attr-defined]
-        procs = {}
-        # the leader's clock runs half a cycle after the follower's: two controllers do not
-        # share a clock, and datagrams arriving together would queue behind each other
-        for role, cfg, phase in (("follower", follower_cfg, 0.0), ("leader", leader_cfg, T / 2)):
-            parent, child = ctx.Pipe()
-            p = ctx.Process(target=_emulator_main, name=f"rsi-{role}", daemon=True,
-                            args=(cfg, targets[role], go, stop, child,
-                                  config.duration_s + 30.0, config.rt_priority, phase,
-                                  config.cpu))
-            p.start()
-            procs[role] = (p, parent)
-        for cpu in _witness_cpus() if config.stall_watch else []:
-            parent, child = ctx.Pipe()
-            p = ctx.Process(target=_witness_main, name=f"rsi-stall-watch-{cpu}", daemon=True,
-                            args=(cpu, go, stop, child, config.duration_s + 30.0,
-                                  config.rt_priority))
-            p.start()
-            procs[f"stall watch {cpu}"] = (p, parent)
-        busy = [ctx.Process(target=_busy_main, name=f"rsi-busy-{i}", daemon=True, args=(go, stop))
-                for i in range(config.busy_cores)]
-        for p in busy:
-            p.start()
         try:
+            # the leader's clock runs half a cycle after the follower's: two controllers do not
+            # share a clock, and datagrams arriving together would queue behind each other
+            for role, cfg, phase in (("follower", follower_cfg, 0.0),
+                                     ("leader", leader_cfg, T / 2)):
+                procs[role] = _start(ctx, _emulator_main, f"rsi-{role}", (
+                    cfg, targets[role], go, stop), (config.duration_s + 30.0, config.rt_priority,
+                                                     phase, config.cpu))
+            for cpu in _witness_cpus() if config.stall_watch else []:
+                procs[f"stall watch {cpu}"] = _start(
+                    ctx, _witness_main, f"rsi-stall-watch-{cpu}", (cpu, go, stop),
+                    (config.duration_s + 30.0, _witness_priority(config.rt_priority)))
+            for i in range(config.busy_cores):
+                busy.append(ctx.Process(target=_busy_main, name=f"rsi-busy-{i}", daemon=True,
+                                        args=(go, stop)))
+                busy[-1].start()
             for role, (_proc, conn) in procs.items():
                 if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
                     raise StereotrackError(f"the {role} process did not start")
@@ -319,20 +368,15 @@ def run_cell(config: CellConfig,
             summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
                                  should_stop=lambda: not follower_proc.is_alive())
             cpu_after = _cpu_jiffies()
+            go.set()
+            stop.set()
+            reports: dict[str, Any] = {}
+            for role, (_proc, conn) in procs.items():
+                reports[role] = conn.recv() if conn.poll(10.0) else None
         finally:
             go.set()
             stop.set()
-        reports: dict[str, Any] = {}
-        for role, (p, conn) in procs.items():
-            reports[role] = conn.recv() if conn.poll(10.0) else None
-            p.join(5.0)
-            if p.is_alive():
-                p.terminate()
-                p.join(1.0)
-        for p in busy:
-            p.join(5.0)
-            if p.is_alive():
-                p.terminate()
+            _end([proc for proc, _ in procs.values()] + busy)
     stalls = tuple(r for role, r in reports.items()
                    if role.startswith("stall watch") and isinstance(r, StallReport))
     return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace),

@@ -47,7 +47,7 @@ from stereotrack.rsi.kuka_pose import xyzabc_from_pose
 from stereotrack.rsi.paths import JointPath
 from stereotrack.rsi.stats import Percentiles
 
-__all__ = ["EmulatedRobot", "EmulatorConfig", "EmulatorReport"]
+__all__ = ["MAX_LATE_TIMES", "EmulatedRobot", "EmulatorConfig", "EmulatorReport"]
 
 _KRL_START_DEG = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
 _TOL = 1e-9

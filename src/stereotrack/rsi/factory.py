@@ -31,7 +31,7 @@ from stereotrack.rsi.stats import SessionStats
 from stereotrack.rsi.targets import StaticTarget, TargetSource, finite_point
 from stereotrack.rsi.watchdog import TargetWatchdog
 
-__all__ = ["ServeSettings", "T_from_xyz_rpy", "open_server", "resolve_context"]
+__all__ = ["RSI_CYCLES_S", "ServeSettings", "T_from_xyz_rpy", "open_server", "resolve_context"]
 
 log = logging.getLogger(__name__)
 
@@ -144,7 +144,7 @@ def open_server(settings: ServeSettings) -> Iterator[RsiServer]:
 
     if not any(math.isclose(settings.period_s, c, rel_tol=1e-9) for c in RSI_CYCLES_S):
         raise InvalidInputError("period", "an RSI cycle: 4 ms (IPO_FAST, KR C4) or 12 ms (IPO, "
-                                "KR C2 and KR C4)", f"{settings.period_s * 1e3:g} ms")
+                                "KR C2 and KR C4)", f"{settings.period_s * 1e3:.9g} ms")
     sources = [settings.target_m is not None, settings.leader_listen is not None,
                settings.target_udp is not None]
     if sum(sources) != 1:

@@ -15,7 +15,7 @@ takes 2-5 ms to run again dozens of times a minute, enough to miss a 4 ms cycle.
 costs power, not CPU time for other processes. The request is system-wide and ends when the file
 is closed (also when the process dies).
 
-``cpu_affinity(n)`` keeps the process on CPU n for the block (as on a core set aside for it):
+``cpu_affinity(n)`` keeps the calling thread on CPU n for the block (as on a core set aside for it):
 the kernel then places other work on the other CPUs.
 
 Where a setting is not available (not Linux, not permitted) it logs a warning and the block
@@ -32,7 +32,8 @@ from contextlib import contextmanager
 
 from stereotrack.errors import InvalidInputError
 
-__all__ = ["CPU_LATENCY_DEVICE", "cpu_affinity", "cpu_latency_request", "realtime_priority"]
+__all__ = ["CPU_LATENCY_DEVICE", "MAX_CPU_LATENCY_US", "check_cpu", "check_cpu_latency",
+           "cpu_affinity", "cpu_latency_request", "realtime_priority"]
 
 log = logging.getLogger(__name__)
 
@@ -55,14 +56,41 @@ def realtime_priority(priority: int | None) -> Iterator[bool]:
     previous_param = os.sched_getparam(0)
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        switched = True
     except OSError as exc:
         log.warning("could not switch to SCHED_FIFO %d: %s", priority, exc)
+        switched = False
+    if not switched:  # outside the except: an error in the block is not chained to this one
         yield False
         return
     try:
         yield True
     finally:
         os.sched_setscheduler(0, previous_policy, previous_param)
+
+
+MAX_CPU_LATENCY_US = 2**31 - 1
+"""The largest request the kernel's 32-bit value holds."""
+
+
+def check_cpu_latency(latency_us: int | None) -> None:
+    """Refuse a CPU latency request that is not None or an integer 0..MAX_CPU_LATENCY_US."""
+    if latency_us is not None and not (
+            isinstance(latency_us, int) and not isinstance(latency_us, bool)
+            and 0 <= latency_us <= MAX_CPU_LATENCY_US):
+        raise InvalidInputError("CPU latency", f"an integer number of microseconds "
+                                f"0..{MAX_CPU_LATENCY_US} (or none)", repr(latency_us))
+
+
+def check_cpu(cpu: int | None) -> None:
+    """Refuse a CPU that is not None or one this process may run on."""
+    if cpu is None:
+        return
+    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    if not (isinstance(cpu, int) and not isinstance(cpu, bool) and cpu >= 0
+            and (cpus is None or cpu in cpus)):
+        raise InvalidInputError("cpu", "one of this process's CPUs"
+                                + ("" if cpus is None else f" {sorted(cpus)}"), repr(cpu))
 
 
 @contextmanager
@@ -73,23 +101,20 @@ def cpu_latency_request(latency_us: int | None,
     if latency_us is None:
         yield False
         return
-    if not (isinstance(latency_us, int) and 0 <= latency_us <= 2_000_000_000):
-        raise InvalidInputError("CPU latency", "an integer number of microseconds >= 0",
-                                repr(latency_us))
+    check_cpu_latency(latency_us)
+    fd: int | None = None
     try:
         fd = os.open(device, os.O_WRONLY)
+        os.write(fd, struct.pack("i", latency_us))
     except OSError as exc:
         log.warning("could not request a CPU latency of %d us (%s): %s", latency_us, device, exc)
+        if fd is not None:
+            os.close(fd)
+            fd = None
+    if fd is None:  # outside the except: an error in the block is not chained to this one
         yield False
         return
     try:
-        try:
-            os.write(fd, struct.pack("i", latency_us))
-        except OSError as exc:
-            log.warning("could not request a CPU latency of %d us (%s): %s", latency_us, device,
-                        exc)
-            yield False
-            return
         yield True
     finally:
         os.close(fd)
@@ -97,20 +122,17 @@ def cpu_latency_request(latency_us: int | None,
 
 @contextmanager
 def cpu_affinity(cpu: int | None) -> Iterator[bool]:
-    """Run the calling process on CPU ``cpu`` inside the block (None: unchanged). Yields whether
-    it is pinned."""
+    """Run the calling thread (the whole process, when it has one thread) on CPU ``cpu`` inside
+    the block (None: unchanged). Yields whether it is pinned."""
     if cpu is None:
         yield False
         return
-    if not (isinstance(cpu, int) and cpu >= 0):
-        raise InvalidInputError("cpu", "a CPU number >= 0", repr(cpu))
+    check_cpu(cpu)
     if not hasattr(os, "sched_setaffinity"):
         log.warning("CPU affinity is not available on this platform")
         yield False
         return
     previous = os.sched_getaffinity(0)
-    if cpu not in previous:
-        raise InvalidInputError("cpu", f"one of this process's CPUs {sorted(previous)}", str(cpu))
     os.sched_setaffinity(0, {cpu})
     try:
         yield True

@@ -36,7 +36,13 @@ from types import FrameType
 from typing import NamedTuple
 
 from stereotrack.errors import InvalidInputError
-from stereotrack.rsi.realtime import cpu_affinity, cpu_latency_request, realtime_priority
+from stereotrack.rsi.realtime import (
+    check_cpu,
+    check_cpu_latency,
+    cpu_affinity,
+    cpu_latency_request,
+    realtime_priority,
+)
 from stereotrack.rsi.session import FollowerSession
 from stereotrack.rsi.stats import StatsSummary
 from stereotrack.rsi.udp import UdpEndpoint
@@ -72,10 +78,8 @@ class ServerOptions:
                                     f"{self.duration_s}")
         if not (math.isfinite(self.poll_ahead_s) and self.poll_ahead_s >= 0):
             raise InvalidInputError("poll_ahead_s", "a finite time >= 0 s", f"{self.poll_ahead_s}")
-        if self.cpu_latency_us is not None and not (
-                isinstance(self.cpu_latency_us, int) and self.cpu_latency_us >= 0):
-            raise InvalidInputError("cpu_latency_us", "an integer >= 0 (or none)",
-                                    repr(self.cpu_latency_us))
+        check_cpu_latency(self.cpu_latency_us)
+        check_cpu(self.cpu)
 
 
 class LiveFigures(NamedTuple):

@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from stereotrack.collision import SafePointingController, cell_collision_model, clearance_m
-from stereotrack.controller import ControlStatus, PointingController
+from stereotrack.controller import HELD_STATUSES, PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
 from stereotrack.robot import Robot
@@ -308,7 +308,7 @@ def summarize(result: SimResult) -> RunSummary:
     settle = scenario_defaults(cfg.scenario).settle_after_s
     max_after, rms_after = summarize_errors(result.t_s, deg, settle)
     ratio = np.abs(result.q_dot_rad_s) / result.speed_limit_rad_s
-    held = [STATUS_CODES[s] for s in (ControlStatus.TARGET_AT_CAMERA, ControlStatus.TASK_UNDEFINED)]
+    held = [STATUS_CODES[s] for s in HELD_STATUSES]
     return RunSummary(
         task=cfg.task,
         scenario=cfg.scenario,
