@@ -85,6 +85,7 @@ class CellConfig:
         check_cpu(self.cpu)
         check_cpu_latency(self.cpu_latency_us)
 
+
 class StallAttribution(NamedTuple):
     """The robots' late cycles that fall within a witnessed stall (stall_watch.stall_windows)."""
 
