@@ -116,13 +116,7 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="accept leader datagrams only from this host")
     s.add_argument("--leader-ethernet-config", type=Path, default=None, metavar="PATH",
                    help="the leader's RSI ethernet XML (default: the follower's context)")
-    s.add_argument("--rt-priority", type=int, default=None, metavar="N",
-                   help="run with SCHED_FIFO real-time priority N (needs root/CAP_SYS_NICE)")
-    s.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
-                   help="poll instead of sleeping from MS before the next datagram is due")
-    s.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
-                   help=_CPU_LATENCY_HELP)
-    s.add_argument("--cpu", type=int, default=None, metavar="N", help="serve on CPU N only")
+    _realtime_options(s, who="the server")
     s.set_defaults(func=_serve)
 
 
@@ -185,14 +179,18 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
     p.add_argument("--speed-fraction", type=float, default=0.5)
     p.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write every figure as JSON")
+    _realtime_options(p, who="the server and both emulated robots")
+
+
+def _realtime_options(p: argparse.ArgumentParser, who: str) -> None:
+    """The real-time settings (stereotrack.rsi.realtime) of a command that runs the loop."""
     p.add_argument("--rt-priority", type=int, default=None, metavar="N",
-                   help="SCHED_FIFO priority N for the server and the emulated robots")
+                   help=f"SCHED_FIFO real-time priority N for {who} (needs root/CAP_SYS_NICE)")
     p.add_argument("--poll-ahead-ms", type=float, default=0.0, metavar="MS",
-                   help="the server polls instead of sleeping from MS before a datagram")
+                   help="the server polls instead of sleeping from MS before a datagram is due")
     p.add_argument("--cpu-latency-us", type=_cpu_latency, default=0, metavar="US",
                    help=_CPU_LATENCY_HELP)
-    p.add_argument("--cpu", type=int, default=None, metavar="N",
-                   help="run the server and both emulated robots on CPU N only")
+    p.add_argument("--cpu", type=int, default=None, metavar="N", help=f"run {who} on CPU N only")
 
 
 def _serve(args: argparse.Namespace) -> int:
