@@ -12,8 +12,8 @@ time: on this kind of virtual machine (KVM, the ``haltpoll`` idle driver) a halt
 takes 2-5 ms to run again dozens of times a minute, enough to miss a 4 ms cycle.
 ``cpu_latency_request(0)`` holds a PM QoS request on ``/dev/cpu_dma_latency`` for the block (as
 ``cyclictest`` does): the kernel keeps the CPUs in their shallowest idle state (polling), which
-costs power, not CPU time for other processes. The request is system-wide and ends when the file
-is closed (also when the process dies).
+costs power (on a virtual machine: the host's CPU time), not CPU time for other processes. The
+request is system-wide and ends when the file is closed (also when the process dies).
 
 ``cpu_affinity(n)`` keeps the calling thread on CPU n for the block (as on a core set aside for it):
 the kernel then places other work on the other CPUs.
