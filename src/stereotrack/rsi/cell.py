@@ -24,12 +24,14 @@ import dataclasses
 import logging
 import math
 import multiprocessing as mp
+import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.rsi.codec import Mode
+from stereotrack.rsi.cpu_usage import cpu_usage, snapshot
 from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
 from stereotrack.rsi.factory import ServeSettings, open_server
 from stereotrack.rsi.realtime import check_cpu, check_cpu_latency
@@ -106,7 +108,8 @@ class CellReport:
     angle_error_deg: tuple[tuple[float, float], ...]
     """(t [s], follower pointing error [deg]) once per live interval."""
     machine: dict[str, float] = field(default_factory=dict)
-    """How busy the whole machine was during the run (all processes), and hypervisor steal."""
+    """CPU time during the run: the machine's busy and steal shares (tick-sampled) and each
+    process's share of one core (exact; see :mod:`stereotrack.rsi.cpu_usage`)."""
     stalls: tuple[StallReport, ...] = ()
     """The stall witness's reports, one per CPU (empty without it)."""
 
@@ -137,6 +140,17 @@ class CellReport:
                    for r, within in ((self.follower, a.follower_late), (self.leader,
                                                                         a.leader_late))
                    if r is not None)
+
+    def _cpu_text(self) -> str:
+        m = self.machine
+        text = (f"CPU during the run ({self.config.busy_cores} core(s) kept busy), share of one "
+                f"core: server {_group_share(m, 'server')}, emulated robots "
+                f"{_group_share(m, 'follower')} + {_group_share(m, 'leader')}, stall witness "
+                f"{_group_share(m, 'stall_watch')}, busy load {_group_share(m, 'busy')}")
+        if "cpu_busy_fraction" in m:
+            text += (f"; machine {m['cpu_busy_fraction']:.0%} busy (all CPUs, tick-sampled: a "
+                     f"4 ms cycle can alias), hypervisor steal {m['cpu_steal_fraction']:.2%}")
+        return text
 
     def checks(self) -> dict[str, bool]:
         robots = [r for r in (self.follower, self.leader) if r is not None]
@@ -186,10 +200,7 @@ class CellReport:
                 lines.append(f"follower pointing error, second half: mean {sum(half)/len(half):.2f}"
                              f" deg, max {max(half):.2f} deg")
         if self.machine:
-            lines.append(f"machine during the run: {self.config.busy_cores} core(s) kept busy; "
-                         f"CPU busy {self.machine['cpu_busy_fraction']:.0%} (all processes, all "
-                         f"cores, sampled at the kernel's tick, which a 4 ms cycle can alias), "
-                         f"hypervisor steal {self.machine['cpu_steal_fraction']:.2%}")
+            lines.append(self._cpu_text())
         a = self.stall_attribution()
         if a is not None:
             every = [x for r in self.stalls for x in r.stalls]
@@ -211,27 +222,10 @@ class CellReport:
         return "\n".join(lines)
 
 
-def _cpu_jiffies() -> tuple[int, int, int] | None:
-    """(busy, steal, total) CPU jiffies of the machine from /proc/stat (None off Linux)."""
-    try:
-        with open("/proc/stat") as f:
-            fields = [int(x) for x in f.readline().split()[1:]]
-    except (OSError, ValueError):
-        return None
-    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)
-    steal = fields[7] if len(fields) > 7 else 0
-    total = sum(fields[:8])
-    return total - idle - steal, steal, total
-
-
-def _machine_load(before: tuple[int, int, int] | None,
-                 after: tuple[int, int, int] | None) -> dict[str, float]:
-    """Share of the machine's CPU time that was busy (anyone's) and stolen by the hypervisor."""
-    if before is None or after is None or after[2] <= before[2]:
-        return {}
-    total = after[2] - before[2]
-    return {"cpu_busy_fraction": round((after[0] - before[0]) / total, 3),
-            "cpu_steal_fraction": round((after[1] - before[1]) / total, 4)}
+def _group_share(machine: dict[str, float], prefix: str) -> str:
+    shares = [v for k, v in machine.items() if k.startswith(prefix) and
+              k.endswith("_core_fraction")]
+    return " + ".join(f"{v:.0%}" for v in shares) if shares else "-"
 
 
 def _report_dict(r: EmulatorReport) -> dict[str, Any]:
@@ -308,8 +302,6 @@ def _witness_priority(rt_priority: int | None) -> int:
 
 
 def _witness_cpus() -> list[int]:
-    import os
-
     return sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
 
 
@@ -365,10 +357,13 @@ def run_cell(config: CellConfig,
                 if not conn.poll(_START_TIMEOUT_S) or conn.recv() != "ready":
                     raise StereotrackError(f"the {role} process did not start")
             follower_proc = procs["follower"][0]
-            cpu_before = _cpu_jiffies()
+            pids = {"server": os.getpid(), **{role.replace(" ", "_"): proc.pid
+                                                for role, (proc, _) in procs.items()},
+                    **{f"busy_{i}": proc.pid for i, proc in enumerate(busy)}}
+            cpu_before = snapshot(pids)
             summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
                                  should_stop=lambda: not follower_proc.is_alive())
-            cpu_after = _cpu_jiffies()
+            cpu_after = snapshot(pids)
             go.set()
             stop.set()
             reports: dict[str, Any] = {}
@@ -381,4 +376,4 @@ def run_cell(config: CellConfig,
     stalls = tuple(r for role, r in reports.items()
                    if role.startswith("stall watch") and isinstance(r, StallReport))
     return CellReport(config, summary, reports["follower"], reports["leader"], tuple(trace),
-                      _machine_load(cpu_before, cpu_after), stalls)
+                      cpu_usage(cpu_before, cpu_after), stalls)
