@@ -180,11 +180,11 @@ class PointingController:
         try:
             los = line_of_sight(self.robot.camera_state(q), p)
         except TargetAtCameraError as exc:
-            return self._hold(q, ControlStatus.TARGET_AT_CAMERA, float(exc.distance_m))
+            return self.hold_step(q, ControlStatus.TARGET_AT_CAMERA, float(exc.distance_m))
         try:
             terms = self.task.evaluate(los)
         except StereotrackError:
-            return self._hold(q, ControlStatus.TASK_UNDEFINED, los.distance_m, los)
+            return self.hold_step(q, ControlStatus.TASK_UNDEFINED, los.distance_m, los)
         r = -self.gain_per_s * terms.error
         if p_dot is not None:
             r = r - terms.target_jacobian @ p_dot
@@ -233,10 +233,11 @@ class PointingController:
             F -= objective.gradient(q, los)
         return F
 
-    def _hold(
+    def hold_step(
         self, q: np.ndarray, status: ControlStatus, distance_m: float,
         los: LineOfSight | None = None,
     ) -> ControlStep:
+        """The step that holds the robot still at q, with ``status`` (one of HELD_STATUSES)."""
         angle = pointing_angle_rad(los) if los is not None else float("nan")
         return ControlStep(np.zeros(q.shape[0]), q.copy(), np.empty(0), angle, distance_m,
                            status, 1.0, 0)

@@ -31,16 +31,17 @@ def _host_port(name: str):  # noqa: ANN202 - argparse type factory
 
 def _cpu_latency(text: str) -> int | None:
     """--cpu-latency-us: microseconds >= 0, or 'off' for no request."""
+    from stereotrack.rsi.realtime import MAX_CPU_LATENCY_US
+
     if text.strip().lower() == "off":
         return None
-    limit = 2**31 - 1  # the kernel's 32-bit request
     try:
         value = int(text)
     except ValueError:
         value = -1
-    if not 0 <= value <= limit:
-        raise argparse.ArgumentTypeError(f"expected microseconds 0..{limit} or 'off', got "
-                                         f"{text!r}")
+    if not 0 <= value <= MAX_CPU_LATENCY_US:
+        raise argparse.ArgumentTypeError(f"expected microseconds 0..{MAX_CPU_LATENCY_US} or "
+                                         f"'off', got {text!r}")
     return value
 
 

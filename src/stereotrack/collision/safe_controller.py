@@ -250,11 +250,9 @@ class SafePointingController(ControllerWrapper):
                                   0.0, False)
         try:
             los = line_of_sight(pc.robot.camera_state(q), p)
-            angle, distance = pointing_angle_rad(los), los.distance_m
         except StereotrackError:
-            angle, distance = float("nan"), float("nan")
-        return ControlStep(np.zeros(q.shape[0]), q.copy(), np.empty(0), angle, distance,
-                           ControlStatus.OBSTACLE_UNKNOWN, 1.0, 0)
+            return pc.hold_step(q, ControlStatus.OBSTACLE_UNKNOWN, float("nan"))
+        return pc.hold_step(q, ControlStatus.OBSTACLE_UNKNOWN, los.distance_m, los)
 
     def _near_pairs(self) -> list[PairDistance]:
         s = self.settings

@@ -34,7 +34,7 @@ from stereotrack.rsi.codec import Mode
 from stereotrack.rsi.cpu_usage import cpu_usage, snapshot
 from stereotrack.rsi.emulated_robot import EmulatorConfig, EmulatorReport
 from stereotrack.rsi.factory import ServeSettings, open_server
-from stereotrack.rsi.realtime import check_cpu, check_cpu_latency
+from stereotrack.rsi.realtime import check_cpu, check_cpu_latency, check_rt_priority
 from stereotrack.rsi.server import LiveFigures
 from stereotrack.rsi.stall_watch import StallReport, late_in_stalls, stall_windows
 from stereotrack.rsi.stats import StatsSummary
@@ -79,9 +79,7 @@ class CellConfig:
             raise InvalidInputError("duration_s", "a finite duration > 0 s", f"{self.duration_s}")
         if not (math.isfinite(self.poll_ahead_s) and self.poll_ahead_s >= 0):
             raise InvalidInputError("poll_ahead_s", "a finite time >= 0 s", f"{self.poll_ahead_s}")
-        if self.rt_priority is not None and not (isinstance(self.rt_priority, int)
-                                                 and 1 <= self.rt_priority <= 99):
-            raise InvalidInputError("rt priority", "an integer 1..99", repr(self.rt_priority))
+        check_rt_priority(self.rt_priority)
         if not (isinstance(self.busy_cores, int) and 0 <= self.busy_cores <= 64):
             raise InvalidInputError("busy_cores", "an integer 0..64", repr(self.busy_cores))
         check_cpu(self.cpu)

@@ -33,11 +33,17 @@ from contextlib import contextmanager
 from stereotrack.errors import InvalidInputError
 
 __all__ = ["CPU_LATENCY_DEVICE", "MAX_CPU_LATENCY_US", "check_cpu", "check_cpu_latency",
-           "cpu_affinity", "cpu_latency_request", "realtime_priority"]
+           "check_rt_priority", "cpu_affinity", "cpu_latency_request", "realtime_priority"]
 
 log = logging.getLogger(__name__)
 
 CPU_LATENCY_DEVICE = "/dev/cpu_dma_latency"
+
+
+def check_rt_priority(priority: int | None) -> None:
+    """Refuse a SCHED_FIFO priority that is not None or an integer 1..99."""
+    if priority is not None and not (isinstance(priority, int) and 1 <= priority <= 99):
+        raise InvalidInputError("rt priority", "an integer 1..99", repr(priority))
 
 
 @contextmanager
@@ -46,8 +52,7 @@ def realtime_priority(priority: int | None) -> Iterator[bool]:
     if priority is None:
         yield False
         return
-    if not (isinstance(priority, int) and 1 <= priority <= 99):
-        raise InvalidInputError("rt priority", "an integer 1..99", repr(priority))
+    check_rt_priority(priority)
     if not hasattr(os, "sched_setscheduler"):
         log.warning("real-time scheduling is not available on this platform")
         yield False
