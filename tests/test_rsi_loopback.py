@@ -44,8 +44,12 @@ def start_robot(target, results, key, **kw):
     return th
 
 
-def pester(target, stop, kinds):
-    """Send garbage and valid-looking datagrams from other sockets until ``stop`` is set."""
+def pester(target, stop, kinds, locked=lambda: True):
+    """Once ``locked()`` (the server has locked onto the robot: a foreign sender that came first
+    would be the robot, as specified), send garbage and valid-looking datagrams from other
+    sockets until ``stop`` is set."""
+    while not locked() and not stop.is_set():
+        time.sleep(0.005)
     rng = np.random.default_rng(1)
     fake = format_rob(RobDatagram(1, (10.0, -80.0, 80.0, 0.0, 30.0, 0.0), None, None, None, 0))
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as a, \
@@ -71,9 +75,9 @@ def test_static_target_with_garbage_and_a_foreign_sender(mode):
     with open_server(settings) as server:
         addr = server.endpoint.address
         th = start_robot(addr, results, "robot", mode=mode)
-        noise = threading.Thread(target=pester, args=(addr, stop, ("garbage", "foreign")),
+        noise = threading.Thread(target=pester, args=(addr, stop, ("garbage", "foreign"),
+                                                      lambda: server.session.peer is not None),
                                  daemon=True)
-        time.sleep(0.2)
         noise.start()
         summary = server.run()
         stop.set()
