@@ -28,6 +28,8 @@ COMMANDS: tuple[str, ...] = (
     "rsi",
     "view",
     "cell",
+    "replay",
+    "inspect",
 )
 """Command modules, in the order ``--help`` lists them."""
 

@@ -10,6 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from stereotrack.cli.arguments import tcp_port
+from stereotrack.cli.record_option import add_record_argument, recording
 
 __all__ = ["register"]
 
@@ -125,6 +126,7 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
     s.add_argument("--leader-ethernet-config", type=Path, default=None, metavar="PATH",
                    help="the leader's RSI ethernet XML (default: the follower's context)")
     _realtime_options(s, who="the server")
+    add_record_argument(s)
     s.set_defaults(func=_serve)
 
 
@@ -295,6 +297,7 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
     p.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write every figure as JSON")
     _realtime_options(p, who="the server and both emulated robots")
+    add_record_argument(p)
 
 
 def _realtime_options(p: argparse.ArgumentParser, who: str) -> None:
@@ -333,10 +336,14 @@ def _serve(args: argparse.Namespace) -> int:
         leader_ethernet_config=args.leader_ethernet_config, rt_priority=args.rt_priority,
         poll_ahead_s=args.poll_ahead_ms / 1e3, cpu_latency_us=args.cpu_latency_us,
         cpu=args.cpu, apply_decimals=args.apply_decimals)
-    with open_server(settings) as server:
+    with open_server(settings) as server, recording(args, "rsi serve", settings) as rec:
         host, port = server.endpoint.address
+        if rec is not None:
+            rec.attach_server(server)
         print(f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True)
         summary = server.run()
+        if rec is not None:
+            rec.finish_server(server, summary)
     print(summary.format_text())
     if args.stats_json is not None:
         args.stats_json.write_text(summary.to_json())
@@ -401,7 +408,9 @@ def _run_cell(args: argparse.Namespace, live_every: int) -> int:
                             cpu_latency_us=args.cpu_latency_us, cpu=args.cpu,
                             busy_cores=getattr(args, "busy_cores", 0),
                             echo_block_s=getattr(args, "echo_block_s", None))
-        report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0)
+        rec = stack.enter_context(recording(args, f"rsi {args.rsi_command}", config))
+        report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0,
+                          recorder=rec)
     print(report.format_text())
     if args.stats_json is not None:
         args.stats_json.write_text(json.dumps(report.to_dict(), indent=2))

@@ -320,8 +320,9 @@ def _report_dict(r: EmulatorReport) -> dict[str, Any]:
 
 def run_cell(config: CellConfig,
              on_live: Callable[[LiveFigures], None] | None = None,
-             live_interval_s: float = 1.0) -> CellReport:
-    """Run the cell (module docstring) and return everything measured."""
+             live_interval_s: float = 1.0, recorder: Any = None) -> CellReport:
+    """Run the cell (module docstring) and return everything measured; ``recorder`` (a
+    :class:`stereotrack.recording.Recorder`) records the server's robots."""
     T = config.cycle_ms / 1e3
     settings = ServeSettings(
         listen=("127.0.0.1", 0), leader_listen=("127.0.0.1", 0), mode=config.mode,
@@ -352,6 +353,8 @@ def run_cell(config: CellConfig,
     procs: dict[str, tuple[Any, Any]] = {}
     busy: list[Any] = []
     with open_server(settings) as server:
+        if recorder is not None:
+            recorder.attach_server(server)
         targets = {"follower": server.endpoint.address,
                    "leader": server.session.source.endpoint.address}  # type: ignore[attr-defined]
         try:
@@ -392,6 +395,8 @@ def run_cell(config: CellConfig,
             summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
                                  should_stop=lambda: not follower_proc.is_alive())
             cpu_after = snapshot(pids)
+            if recorder is not None:
+                recorder.finish_server(server, summary)
             go.set()
             stop.set()
             reports: dict[str, Any] = {}

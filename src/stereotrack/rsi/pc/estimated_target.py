@@ -34,12 +34,15 @@ class EstimatedTarget:
         self.inner = inner
         self.estimator = LeaderEstimator(model, measurement_noise_m=measurement_noise_m)
         self._t_last: float | None = None
+        self.measured: TargetState | None = None
+        """The wrapped source's state at the last :meth:`position_at` (for a recording)."""
 
     def poll(self, t_s: float) -> None:
         self.inner.poll(t_s)
 
     def position_at(self, t_s: float) -> TargetState | None:
         state = self.inner.position_at(t_s)
+        self.measured = state
         if state is None:
             return None
         age = self.inner.age_s(t_s)

@@ -78,6 +78,9 @@ class LeaderRsiTarget:
         self.reply_ns = SampleRing(1 << 18)
         self._state: TargetState | None = None
         self._t_fresh: float | None = None
+        self.recorder: Any = None
+        """Called with (datagram, arrival time, reply latency ns or None, tool point or None)
+        after each answer and its forward kinematics (a recording; it must not block)."""
 
     def poll(self, t_s: float) -> None:
         """Answer what has arrived, each answer sent before its forward kinematics is run."""
@@ -91,10 +94,16 @@ class LeaderRsiTarget:
                 continue
             reply, msg = accepted
             t_ready = time.time_ns()
-            if self.endpoint.send(reply, r.address):
+            sent = self.endpoint.send(reply, r.address)
+            if sent:
                 self.answered += 1
                 self.reply_ns.add(t_ready - t0)
-            self._update(msg, time.perf_counter())
+            t_s = time.perf_counter()
+            self._update(msg, t_s)
+            if self.recorder is not None:
+                state = self._state if self._t_fresh == t_s else None
+                self.recorder(msg, t_s, t_ready - t0 if sent else None,
+                              None if state is None else state.p_m)
 
     def handle(self, data: bytes, address: tuple[str, int], t_s: float) -> bytes | None:
         """Take one datagram; returns the zero-correction answer (None: do not answer)."""

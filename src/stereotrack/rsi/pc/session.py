@@ -73,7 +73,7 @@ from stereotrack.rsi.pc.link_monitor import LinkMonitor
 from stereotrack.rsi.pc.safety import Clamp, Proposal, SafetyLayer, SafetyLimits
 from stereotrack.rsi.pc.session_types import CycleRecord, Planner, Prepared, SessionConfig
 from stereotrack.rsi.pc.stats import SessionStats
-from stereotrack.rsi.pc.targets import TargetSource
+from stereotrack.rsi.pc.targets import TargetSource, TargetState
 from stereotrack.rsi.pc.watchdog import TargetWatchdog
 from stereotrack.rsi.protocol.codec import (
     IpocOnlyDatagram,
@@ -163,6 +163,11 @@ class FollowerSession:
         self.after_finish: Callable[[float], None] | None = None
         """Called with the datagram's time after each :meth:`finish` (a driven leader's session
         tells its follower's :meth:`replan`)."""
+        self.recorder: Callable[[FollowerSession], None] | None = None
+        """Called with the session after each :meth:`finish`, outside the lock (a recording:
+        :mod:`stereotrack.recording.taps`; it must not block)."""
+        self.target_used: TargetState | None = None
+        """The target of the controller's latest step (None: none yet, or a planner)."""
 
     # -- control ---------------------------------------------------------------------------------
     def request_stop(self) -> None:
@@ -209,6 +214,8 @@ class FollowerSession:
             self.think()
             self._prepare()
             last = self.last
+        if self.recorder is not None:
+            self.recorder(self)
         if self.after_finish is not None and last is not None:
             self.after_finish(last.t_s)
 
@@ -323,6 +330,7 @@ class FollowerSession:
             return
         reading = self.watchdog.update(t_s, self.source.age_s(t_s))
         target = self.source.position_at(t_s)
+        self.target_used = target
         if target is None or reading.scale <= 0.0:
             self._plan = None
             return

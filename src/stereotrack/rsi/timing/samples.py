@@ -38,6 +38,10 @@ class SampleRing:
         self._a[self.count % self._a.shape[0]] = ns
         self.count += 1
 
+    def last(self) -> int:
+        """The newest sample (0 before the first)."""
+        return int(self._a[(self.count - 1) % self._a.shape[0]]) if self.count else 0
+
     def values_ns(self, since: int = 0) -> np.ndarray:
         """Samples added since the ``since``-th (as far as the ring still holds them)."""
         cap = self._a.shape[0]

@@ -1,0 +1,231 @@
+"""Recording a run: the rings, the taps on the loops and the writer process
+(``--record PATH.mcap``).
+
+    with Recorder("run.mcap", metadata={...}) as rec:
+        rec.attach_server(server)         # taps on every session, rings, the writer started
+        summary = server.run()
+        rec.set_summary(summary.to_dict())
+
+:meth:`Recorder.attach_server` puts a :class:`~stereotrack.recording.taps.SessionTap` on the
+follower's session (with its target) and on every further driven robot's (a cell's leader), and
+a :class:`~stereotrack.recording.taps.LeaderTap` on a monitored leader (the follower's target
+source, or the source an estimate wraps); each gets a ring of its own (one producer each: the
+main loop, a session thread, the target thread). The log records of the ``stereotrack`` logger
+go into a log ring. The writer (:func:`~stereotrack.recording.writer.writer_main`) runs in a
+process of its own, so that encoding and compressing never take the interpreter's lock from the
+loop. On exit the taps come off, the run's summary goes into the file as metadata
+(``run_summary``), the writer drains and finishes the file; :attr:`Recorder.report` says how
+many messages each topic got and how many rows each ring dropped.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import multiprocessing as mp
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from stereotrack.errors import InvalidInputError, StereotrackError
+from stereotrack.recording.cycle_record import CycleLayout
+from stereotrack.recording.ring import SharedRing
+from stereotrack.recording.taps import LOG_ROW_BYTES, LeaderTap, RingLogHandler, SessionTap
+from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport, writer_main
+
+__all__ = ["Recorder", "robots_metadata", "run_metadata"]
+
+log = logging.getLogger(__name__)
+
+_START_TIMEOUT_S = 60.0
+_STOP_TIMEOUT_S = 60.0
+
+
+def run_metadata(command: str, config: Any = None, **texts: str) -> dict[str, dict[str, str]]:
+    """The ``run`` metadata (command line, versions, start time) and the run's configuration
+    (``config``: JSON-able) and further texts (a cell file) under ``config``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    def ver(name: str) -> str:
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return "not installed"
+
+    run = {"command": command, "argv": json.dumps(sys.argv), "python": platform.python_version(),
+           "platform": platform.platform(), "started_utc": time.strftime(
+               "%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+           **{f"version_{p}": ver(p) for p in ("stereotrack", "numpy", "pin", "mcap")}}
+    out = {"run": run}
+    cfg = {} if config is None else {"json": json.dumps(config, default=str)}
+    cfg.update(texts)
+    if cfg:
+        out["config"] = cfg
+    return out
+
+
+def robots_metadata(robots: dict[str, Any]) -> dict[str, str]:
+    """Each robot's name and base pose (``robots`` metadata: the replay's cell)."""
+    return {role: json.dumps({"name": r.name, "T_world_base": [
+        [float(x) for x in row] for row in r.T_world_base]}) for role, r in robots.items()}
+
+
+class Recorder:
+    """Args: path: the MCAP file (``.mcap``; its folder must exist); metadata: name -> values
+    (:func:`run_metadata`); options: rates and buffer sizes."""
+
+    def __init__(self, path: str | Path, *, metadata: dict[str, dict[str, str]] | None = None,
+                 options: RecorderOptions | None = None) -> None:
+        self.path = Path(path)
+        if self.path.suffix != ".mcap":
+            raise InvalidInputError("--record", "a file name ending in .mcap", str(path))
+        if not self.path.parent.is_dir():
+            raise InvalidInputError("--record", "a file in an existing folder", str(path))
+        self.options = options or RecorderOptions()
+        self.metadata = dict(metadata or {})
+        self.report: WriterReport | None = None
+        self.clock_offset_ns = time.time_ns() - time.perf_counter_ns()
+        """Wall clock minus the run clock (perf_counter), in the file as metadata."""
+        self._rings: dict[str, SharedRing] = {}
+        self._streams: list[StreamSpec] = []
+        self._hooks: list[tuple[Any, str]] = []
+        self._log_ring: SharedRing | None = None
+        self._log_handler: RingLogHandler | None = None
+        self._proc: Any = None
+        self._conn: Any = None
+        self.summary: dict[str, Any] | None = None
+
+    # -- set-up (before the run) -----------------------------------------------------------
+    def _stream(self, role: str, robot: Any, *, target: bool, rsi: bool = True) -> SharedRing:
+        if role in self._rings:
+            raise StereotrackError(f"the recorder already has a {role} stream")
+        layout = CycleLayout(robot.n_joints)
+        ring = SharedRing(self.options.capacity, layout.width, "f8")
+        self._rings[role] = ring
+        self._streams.append(StreamSpec(role, robot.n_joints, ring.spec, robot.model,
+                                        robot.T_world_base.copy(), target, rsi))
+        return ring
+
+    def tap_session(self, role: str, session: Any, *, target: bool) -> None:
+        """Record a FollowerSession's cycles as ``role``."""
+        ring = self._stream(role, session.robot, target=target)
+        session.recorder = SessionTap(ring, CycleLayout(session.robot.n_joints), target=target)
+        self._hooks.append((session, "recorder"))
+
+    def tap_leader(self, source: Any) -> None:
+        """Record a monitored leader (LeaderRsiTarget) as ``leader``."""
+        ring = self._stream("leader", source.robot, target=False)
+        source.recorder = LeaderTap(ring, CycleLayout(source.robot.n_joints))
+        self._hooks.append((source, "recorder"))
+
+    def attach_server(self, server: Any) -> None:
+        """Taps on the server's robots (module docstring), then start the writer."""
+        from stereotrack.rsi.pc.leader import LeaderRsiTarget
+
+        self.tap_session("follower", server.session, target=True)
+        for k, (session, _endpoint) in enumerate(server.others):
+            self.tap_session("leader" if k == 0 else f"robot{k + 1}", session, target=False)
+        robots = {"follower": server.session.robot}
+        if server.others:
+            robots["leader"] = server.others[0][0].robot
+        source = server.session.source
+        inner = getattr(source, "inner", source)
+        if isinstance(inner, LeaderRsiTarget) and "leader" not in self._rings:
+            self.tap_leader(inner)
+            robots["leader"] = inner.robot
+        self.metadata["robots"] = robots_metadata(robots)
+        self.start()
+
+    def finish_server(self, server: Any, summary: Any) -> None:
+        """The run's summary from the server's (its StatsSummary) and every other robot's."""
+        robots: dict[str, Any] = {"follower": summary.to_dict()}
+        for k, (session, _endpoint) in enumerate(server.others):
+            robots["leader" if k == 0 else f"robot{k + 1}"] = session.stats.summary(
+                session.link).to_dict()
+        if "leader" not in robots and summary.leader:
+            robots["leader"] = {"kind": "monitored leader", **summary.leader}
+        self.set_summary({"robots": robots})
+
+    def start(self) -> None:
+        """Start the writer process (waits until the file is open)."""
+        if self._proc is not None:
+            return
+        self._log_ring = SharedRing(1024, LOG_ROW_BYTES, "u1")
+        meta = {**self.metadata, "clock": {
+            "clock_offset_ns": str(self.clock_offset_ns),
+            "meaning": "log time [ns, wall clock] = clock_offset_ns + t_s * 1e9"}}
+        ctx = mp.get_context("spawn")
+        parent, child = ctx.Pipe()
+        self._proc = ctx.Process(target=writer_main, name="stereotrack-recorder", daemon=True,
+                                 args=(str(self.path), tuple(self._streams),
+                                       self._log_ring.spec, self.options,
+                                       self.clock_offset_ns, meta, child))
+        self._proc.start()
+        child.close()
+        self._conn = parent
+        if not parent.poll(_START_TIMEOUT_S) or parent.recv() != "ready":
+            self._end_process()
+            raise StereotrackError(f"the recorder did not start ({self.path})")
+        self._log_handler = RingLogHandler(self._log_ring)
+        logging.getLogger("stereotrack").addHandler(self._log_handler)
+        log.info("recording to %s", self.path)
+
+    # -- the end ---------------------------------------------------------------------------
+    def set_summary(self, summary: dict[str, Any]) -> None:
+        """The run's own summary, written into the file as metadata ``run_summary``."""
+        self.summary = summary
+
+    def add_metadata(self, name: str, values: dict[str, str]) -> None:
+        if self._conn is not None:
+            self._conn.send(("metadata", name, {str(k): str(v) for k, v in values.items()}))
+
+    def close(self) -> WriterReport | None:
+        """Taps off, summary in, the writer finishes the file (waits for it)."""
+        for obj, attr in self._hooks:
+            setattr(obj, attr, None)
+        self._hooks.clear()
+        if self._log_handler is not None:
+            logging.getLogger("stereotrack").removeHandler(self._log_handler)
+            self._log_handler = None
+        if self._conn is not None:
+            try:
+                if self.summary is not None:
+                    self._conn.send(("metadata", "run_summary",
+                                     {"json": json.dumps(self.summary, default=str)}))
+                self._conn.send(("stop",))
+                if self._conn.poll(_STOP_TIMEOUT_S):
+                    report = self._conn.recv()
+                    self.report = report if isinstance(report, WriterReport) else None
+            except (EOFError, BrokenPipeError, OSError) as exc:
+                log.error("the recorder ended early: %s", exc)
+            self._end_process()
+        for ring in self._rings.values():
+            ring.close()
+        self._rings.clear()
+        if self._log_ring is not None:
+            self._log_ring.close()
+            self._log_ring = None
+        if self.report is not None:
+            log.info("recorded %d messages to %s (%d rows dropped)",
+                     sum(self.report.counts.values()), self.path,
+                     sum(self.report.dropped.values()))
+        return self.report
+
+    def _end_process(self) -> None:
+        proc, self._proc = self._proc, None
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+        if proc is not None:
+            proc.join(_STOP_TIMEOUT_S)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(1.0)
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

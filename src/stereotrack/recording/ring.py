@@ -1,0 +1,119 @@
+"""A fixed-size ring of fixed-size records in shared memory: one producer (the real-time loop),
+one consumer (the recorder's writer process), no lock, no allocation, never blocking.
+
+Layout: a header of int64 ``[head, tail, dropped]`` and ``capacity`` rows of ``width`` values
+(float64, or uint8 for byte records). The producer alone writes ``head`` and ``dropped``, the
+consumer alone ``tail``:
+
+    push:   if head - tail >= capacity: dropped += 1 (the sample is lost, counted)
+            else: rows[head % capacity] = values; head += 1
+    drain:  rows[tail % capacity .. head % capacity]; tail = head
+
+A row is written before ``head`` moves past it and read before ``tail`` does, so neither side
+sees a half-written row (x86-64 keeps stores in order; every access goes through the
+interpreter's own barriers besides). ``head``, ``tail`` and ``dropped`` only grow.
+"""
+
+from __future__ import annotations
+
+from multiprocessing import shared_memory
+from typing import Any
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+
+__all__ = ["RingSpec", "SharedRing"]
+
+_HEADER = 8
+"""int64 header slots (head, tail, dropped; the rest spare), 64 bytes."""
+_HEAD, _TAIL, _DROPPED = 0, 1, 2
+
+
+class RingSpec:
+    """What the consumer needs to open a ring (picklable): its shared-memory name and shape."""
+
+    def __init__(self, name: str, capacity: int, width: int, dtype: str) -> None:
+        self.name, self.capacity, self.width, self.dtype = name, capacity, width, dtype
+
+
+class SharedRing:
+    """Args: capacity: rows; width: values per row; dtype: ``"f8"`` or ``"u1"``; spec: open an
+    existing ring (the consumer's side) instead of making one."""
+
+    def __init__(self, capacity: int = 1 << 16, width: int = 1, dtype: str = "f8", *,
+                 spec: RingSpec | None = None) -> None:
+        if spec is None:
+            if not (isinstance(capacity, int) and capacity >= 1):
+                raise InvalidInputError("ring capacity", "an integer >= 1", repr(capacity))
+            if not (isinstance(width, int) and width >= 1):
+                raise InvalidInputError("ring width", "an integer >= 1", repr(width))
+            if dtype not in ("f8", "u1"):
+                raise InvalidInputError("ring dtype", "'f8' or 'u1'", repr(dtype))
+            size = _HEADER * 8 + capacity * width * np.dtype(dtype).itemsize
+            self._shm = shared_memory.SharedMemory(create=True, size=size)
+            self._owner = True
+            spec = RingSpec(self._shm.name, capacity, width, dtype)
+        else:
+            self._shm = shared_memory.SharedMemory(name=spec.name)
+            self._owner = False
+            # the consumer is a spawned child: it shares its maker's resource tracker, where
+            # the segment is registered once (a set); its maker unlinks it
+        self.spec = spec
+        self.capacity = spec.capacity
+        self.width = spec.width
+        buf: Any = self._shm.buf
+        self._header = np.ndarray((_HEADER,), dtype=np.int64, buffer=buf)
+        self._rows = np.ndarray((spec.capacity, spec.width), dtype=spec.dtype, buffer=buf,
+                                offset=_HEADER * 8)
+        if self._owner:
+            self._header.fill(0)
+            self._rows.fill(0)  # every page resident now, not faulted in from the hot path
+        self._head = int(self._header[_HEAD])
+        self._dropped = int(self._header[_DROPPED])
+
+    # -- the producer ------------------------------------------------------------------------
+    def push(self, values: Any) -> bool:
+        """Copy one record in (a sequence of ``width`` values); False: the ring was full, the
+        record is dropped and counted. Never blocks, never allocates beyond numpy's copy."""
+        head = self._head
+        if head - int(self._header[_TAIL]) >= self.capacity:
+            self._dropped += 1
+            self._header[_DROPPED] = self._dropped
+            return False
+        self._rows[head % self.capacity] = values
+        self._head = head + 1
+        self._header[_HEAD] = self._head
+        return True
+
+    @property
+    def dropped(self) -> int:
+        """Records dropped because the ring was full (readable from either side)."""
+        return int(self._header[_DROPPED])
+
+    @property
+    def pushed(self) -> int:
+        """Records accepted so far."""
+        return int(self._header[_HEAD])
+
+    # -- the consumer ------------------------------------------------------------------------
+    def drain(self, max_rows: int | None = None) -> np.ndarray:
+        """A copy of the records pushed since the last drain (oldest first), which frees their
+        rows for the producer."""
+        tail = int(self._header[_TAIL])
+        head = int(self._header[_HEAD])
+        n = head - tail if max_rows is None else min(head - tail, max_rows)
+        if n <= 0:
+            return np.empty((0, self.width), dtype=self._rows.dtype)
+        idx = (np.arange(tail, tail + n) % self.capacity)
+        out = self._rows[idx].copy()
+        self._header[_TAIL] = tail + n
+        return out
+
+    def close(self) -> None:
+        """Detach (and free, on the side that made it)."""
+        del self._header, self._rows
+        self._shm.close()
+        if self._owner:
+            self._shm.unlink()
+

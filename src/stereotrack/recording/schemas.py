@@ -1,0 +1,146 @@
+"""The recording's topics and their schemas (JSON encoding, JSON Schema), as docs/recording.md
+lists them.
+
+Foxglove's well-known schemas where one exists (``foxglove.FrameTransforms``, ``foxglove.Log``,
+``foxglove.CompressedImage``: the field layout Foxglove publishes for JSON encoding, so that its
+3D, Image and Log panels read them), JSON Schemas of our own otherwise (``stereotrack.*``).
+Units are in the field names (``_rad``, ``_m``, ``_us``, ``_deg``); a value that does not exist
+(a monitored leader's command, a pointing error before the first step) is ``null`` (JSON has no
+NaN).
+
+Topics (``R`` is the robot's role, ``follower`` or ``leader``):
+
+* ``/R/cycle`` (stereotrack.RobotCycle): one per RSI cycle, or simulator step;
+* ``/R/rsi`` (stereotrack.RsiTiming): the cycle's timing (RSI runs only);
+* ``/target`` (stereotrack.Target): the follower's target, measured and estimated;
+* ``/tf`` (foxglove.FrameTransforms): every link of both robots in the ``world`` frame;
+* ``/follower/camera/image`` (foxglove.CompressedImage): the follower camera's picture (PNG);
+* ``/log`` (foxglove.Log): the run's log messages;
+* ``/recorder/status`` (stereotrack.RecorderStatus): samples the recorder dropped so far.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+__all__ = ["SCHEMAS", "TOPIC_SCHEMAS", "cycle_topic", "rsi_topic", "schema_bytes"]
+
+_TIME = {"type": "object", "title": "time",
+         "properties": {"sec": {"type": "integer", "minimum": 0},
+                        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}}
+_NUMBER = {"type": ["number", "null"]}
+_VECTOR = {"type": "array", "items": _NUMBER}
+_XYZ = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"},
+        "required": list("xyz")}
+_XYZW = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"},
+         "required": list("xyzw")}
+
+FRAME_TRANSFORMS: dict[str, Any] = {
+    "title": "foxglove.FrameTransforms", "type": "object",
+    "properties": {"transforms": {"type": "array", "items": {
+        "title": "foxglove.FrameTransform", "type": "object",
+        "properties": {"timestamp": _TIME, "parent_frame_id": {"type": "string"},
+                       "child_frame_id": {"type": "string"},
+                       "translation": {"title": "foxglove.Vector3", **_XYZ},
+                       "rotation": {"title": "foxglove.Quaternion", **_XYZW}},
+        "required": ["timestamp", "parent_frame_id", "child_frame_id", "translation",
+                     "rotation"]}}},
+    "required": ["transforms"]}
+
+LOG: dict[str, Any] = {
+    "title": "foxglove.Log", "type": "object",
+    "properties": {"timestamp": _TIME,
+                   "level": {"title": "foxglove.LogLevel", "description":
+                             "0 unknown, 1 debug, 2 info, 3 warning, 4 error, 5 fatal",
+                             "type": "integer", "minimum": 0, "maximum": 5},
+                   "message": {"type": "string"}, "name": {"type": "string"},
+                   "file": {"type": "string"}, "line": {"type": "integer", "minimum": 0}},
+    "required": ["timestamp", "level", "message", "name", "file", "line"]}
+
+COMPRESSED_IMAGE: dict[str, Any] = {
+    "title": "foxglove.CompressedImage", "type": "object",
+    "properties": {"timestamp": _TIME, "frame_id": {"type": "string"},
+                   "data": {"type": "string", "contentEncoding": "base64"},
+                   "format": {"type": "string"}}}
+
+ROBOT_CYCLE: dict[str, Any] = {
+    "title": "stereotrack.RobotCycle", "type": "object",
+    "description": "One cycle of one robot: joints measured (the robot's AIPos, or the "
+    "simulator's state) and commanded (the answer's command; null for a monitored leader), "
+    "the safety layer's clamps, the target watchdog, the pointing error.",
+    "properties": {
+        "t_s": {"type": "number", "description": "arrival of the robot's datagram, run clock [s]"},
+        "ipoc": {"type": "integer", "description": "the robot's IPOC (simulator: step index)"},
+        "q_measured_rad": _VECTOR, "q_command_rad": _VECTOR,
+        "q_dot_rad_s": _VECTOR,
+        "clamps": {"type": "array", "items": {"type": "string"},
+                   "description": "what the safety layer changed: step, accel, range, window, "
+                   "non_finite, hold"},
+        "watchdog": {"type": "string", "description": "waiting, stale, resuming, fresh"},
+        "status": {"type": "string", "description": "the controller's status (simulator)"},
+        "pointing_error_deg": _NUMBER,
+        "clearance_m": {**_NUMBER, "description": "smallest follower-to-leader-or-cell "
+                        "distance (simulator; null between samples)"},
+        "status_code": {"type": "integer"},
+        "task_error": {**_VECTOR, "description": "the task error the controller saw"}},
+    "required": ["t_s", "ipoc", "q_measured_rad"]}
+
+RSI_TIMING: dict[str, Any] = {
+    "title": "stereotrack.RsiTiming", "type": "object",
+    "description": "The server's timing of one RSI cycle (stereotrack.rsi.pc.stats).",
+    "properties": {
+        "t_s": {"type": "number"}, "ipoc": {"type": "integer"},
+        "reply_latency_us": {**_NUMBER, "description": "datagram received (kernel time) to "
+                             "the answer handed to the OS; null: not answered"},
+        "handler_us": {**_NUMBER, "description": "recvfrom returned to the answer ready"},
+        "robot_delay": {"type": ["integer", "null"],
+                        "description": "the robot's Delay (its count of late answers)"},
+        "lost_total": {"type": "integer", "description": "robot packets lost so far"},
+        "late": {"type": "boolean", "description": "reply latency above the late threshold"}},
+    "required": ["t_s", "ipoc"]}
+
+TARGET: dict[str, Any] = {
+    "title": "stereotrack.Target", "type": "object",
+    "description": "The follower's target in the world (follower base) frame: measured (the "
+    "leader's tool point from its measured axes, or the simulator's measurement) and "
+    "estimated (what the controller used: position and velocity, the feedforward P).",
+    "properties": {"t_s": {"type": "number"}, "p_measured_world_m": _VECTOR,
+                   "p_estimated_world_m": _VECTOR, "p_dot_estimated_world_m_s": _VECTOR,
+                   "p_true_world_m": _VECTOR},
+    "required": ["t_s"]}
+
+RECORDER_STATUS: dict[str, Any] = {
+    "title": "stereotrack.RecorderStatus", "type": "object",
+    "description": "Samples the recorder dropped (its buffer full) so far, per stream.",
+    "properties": {"t_s": {"type": "number"},
+                   "dropped": {"type": "object", "additionalProperties": {"type": "integer"}},
+                   "dropped_total": {"type": "integer"}},
+    "required": ["dropped_total"]}
+
+SCHEMAS: dict[str, dict[str, Any]] = {s["title"]: s for s in (
+    FRAME_TRANSFORMS, LOG, COMPRESSED_IMAGE, ROBOT_CYCLE, RSI_TIMING, TARGET, RECORDER_STATUS)}
+"""Every schema by name."""
+
+
+def cycle_topic(role: str) -> str:
+    return f"/{role}/cycle"
+
+
+def rsi_topic(role: str) -> str:
+    return f"/{role}/rsi"
+
+
+TOPIC_SCHEMAS: dict[str, str] = {
+    "/tf": "foxglove.FrameTransforms", "/log": "foxglove.Log",
+    "/follower/camera/image": "foxglove.CompressedImage", "/target": "stereotrack.Target",
+    "/recorder/status": "stereotrack.RecorderStatus",
+    **{cycle_topic(r): "stereotrack.RobotCycle" for r in ("follower", "leader")},
+    **{rsi_topic(r): "stereotrack.RsiTiming" for r in ("follower", "leader")},
+}
+"""Topic -> schema name."""
+
+
+def schema_bytes(name: str) -> bytes:
+    """The JSON Schema of ``name`` as the MCAP schema record's data."""
+    return json.dumps(SCHEMAS[name], separators=(",", ":")).encode()

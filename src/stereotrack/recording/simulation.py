@@ -1,0 +1,84 @@
+"""A finished simulator run (:func:`stereotrack.sim.simulate`) as a recording
+(``simulate --record``), written after the run (no real time to keep: no ring, no process).
+
+Sample k (t_k = k T, k = 0..K) is one ``/follower/cycle`` message (q_k, the command q_{k+1},
+the commanded speed, the controller's status and task error, the angle error against the true
+target, the clearance where sampled; the last sample has no command), one ``/leader/cycle``
+(the leader's joints, when simulated) and one ``/target`` (true, and measured for k < K); the
+link transforms and the camera image at their rates. The configuration and the run's summary
+(:func:`stereotrack.sim.summarize`) go in as metadata, so that the replay
+(:mod:`stereotrack.recording.replay`) can rebuild the result and recompute its summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stereotrack.recording.cycle_record import CycleLayout, finite_or_none
+from stereotrack.recording.recorder import robots_metadata, run_metadata
+from stereotrack.recording.writer import RecorderOptions, RecordingWriter, StreamSpec, WriterReport
+
+__all__ = ["write_simulation"]
+
+
+def write_simulation(path: str | Path, result: Any, cell: Any, summary: Any, *,
+                     options: RecorderOptions | None = None, command: str = "simulate"
+                     ) -> WriterReport:
+    """Write ``result`` (a SimResult of ``cell``) and its ``summary`` (RunSummary) to ``path``."""
+    from stereotrack.sim.follower import STATUS_CODES
+
+    options = options or RecorderOptions(image_rate_hz=2.0)
+    names = {code: str(s.value) for s, code in STATUS_CODES.items()}
+    K = result.q_dot_rad_s.shape[0]
+    n = result.q_rad.shape[1]
+    with_leader = result.q_leader_rad is not None
+    streams = [StreamSpec("follower", n, None, cell.follower.model,
+                          cell.follower.T_world_base.copy(), target=True, rsi=False)]
+    if with_leader:
+        streams.append(StreamSpec("leader", result.q_leader_rad.shape[1], None,
+                                  cell.leader.model, cell.leader.T_world_base.copy(),
+                                  target=False, rsi=False))
+    writer = RecordingWriter(path, tuple(streams), options, time.time_ns())
+    config = asdict(result.config)
+    config["extra_objectives"] = [repr(o) for o in result.config.extra_objectives]
+    meta = run_metadata(command, config)
+    meta["robots"] = robots_metadata({"follower": cell.follower, "leader": cell.leader})
+    meta["simulation"] = {"speed_limit_rad_s": json.dumps(result.speed_limit_rad_s.tolist()),
+                          "wall_time_s": repr(float(result.wall_time_s)),
+                          "leader_simulated": str(with_leader),
+                          "clearance": str(result.clearance_m is not None)}
+    meta["run_summary"] = {"json": json.dumps(summary.to_dict())}
+    for name, values in meta.items():
+        writer.sink.metadata(name, values)
+    Lf = CycleLayout(n)
+    clearance = result.clearance_m
+    for k in range(K + 1):
+        row = np.full(Lf.width, math.nan)
+        row[Lf.T_S], row[Lf.IPOC] = result.t_s[k], k
+        row[Lf.Q_MEASURED] = result.q_rad[k]
+        row[Lf.ERROR] = result.angle_error_rad[k]
+        extra: dict[str, Any] = {"p_true_world_m": result.p_world_m[k].tolist()}
+        if k < K:
+            row[Lf.Q_COMMAND] = result.q_rad[k + 1]
+            row[Lf.P_MEASURED] = result.p_measured_world_m[k]
+            code = int(result.status[k])
+            extra.update({"q_dot_rad_s": result.q_dot_rad_s[k].tolist(),
+                          "status": names.get(code, str(code)), "status_code": code,
+                          "task_error": [finite_or_none(x) for x in result.error[k].tolist()]})
+        if clearance is not None:
+            extra["clearance_m"] = finite_or_none(float(clearance[k]))
+        if with_leader:  # the leader first: the transforms of sample k see both at k
+            Ll = writer.layouts["leader"]
+            lrow = np.full(Ll.width, math.nan)
+            lrow[Ll.T_S], lrow[Ll.IPOC] = result.t_s[k], k
+            lrow[Ll.Q_MEASURED] = result.q_leader_rad[k]
+            writer.take("leader", lrow[None, :])
+        writer.take("follower", row[None, :], [extra])
+    return writer.close()

@@ -1,0 +1,118 @@
+"""What ``stereotrack inspect`` says about a recording, from its messages alone.
+
+* ``duration_s``: last minus first cycle time over all robots;
+* ``cycles``: ``/R/cycle`` messages per robot;
+* ``topics``: messages per topic;
+* ``dropped_samples``: rows the recorder dropped (its buffer full; the last
+  ``/recorder/status``), in total; ``dropped_by_stream`` per ring;
+* ``late_packets``: the robots' own count of late answers, summed over the robots: the rises of
+  each robot's ``Delay`` over its cycles; ``late_replies``: cycles the server answered later than
+  its threshold (the ``late`` flag of ``/R/rsi``);
+* ``gaps``: per robot, IPOC steps larger than the robot's step (its smallest, a cycle), and
+  ``lost_packets`` the cycles missing in them;
+* ``pointing_error_deg``: the follower's pointing error over every recorded cycle where it is
+  defined, ``max`` and ``rms`` (null without one);
+* ``reply_latency_us``: per robot, p50 / p99 / max of the recorded reply latencies;
+* ``complete``: the file ended with its footer (else: cut off, read to its last chunk).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from stereotrack.recording.reader import Recording
+
+__all__ = ["RecordingSummary", "summarize_recording"]
+
+
+@dataclass(frozen=True)
+class RecordingSummary:
+    path: str
+    complete: bool
+    duration_s: float
+    cycles: dict[str, int]
+    topics: dict[str, int]
+    dropped_samples: int
+    dropped_by_stream: dict[str, int]
+    late_packets: int
+    late_packets_by_robot: dict[str, int]
+    late_replies: int
+    gaps: dict[str, int]
+    lost_packets: dict[str, int]
+    pointing_error_deg: dict[str, float | None]
+    reply_latency_us: dict[str, dict[str, float | None]]
+    cut_reason: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def format_text(self) -> str:
+        e = self.pointing_error_deg
+        state = ("complete" if self.complete
+                 else f"CUT OFF (read to its last chunk: {self.cut_reason})")
+        lines = [
+            f"{self.path}: {state}",
+            f"duration {self.duration_s:.3f} s; cycles "
+            + ", ".join(f"{r} {n}" for r, n in self.cycles.items()),
+            f"dropped samples {self.dropped_samples} {self.dropped_by_stream or ''}".rstrip(),
+            f"late packets (robots' Delay) {self.late_packets} "
+            f"{self.late_packets_by_robot}; late replies (server) {self.late_replies}",
+            "gaps " + ", ".join(f"{r} {n} ({self.lost_packets.get(r, 0)} lost)"
+                                for r, n in self.gaps.items()),
+            "pointing error [deg]: " + ("-" if e["max"] is None else
+                                        f"max {e['max']:.4f}, RMS {e['rms']:.4f}"),
+        ]
+        for role, p in self.reply_latency_us.items():
+            if p["p50"] is not None:
+                lines.append(f"{role} reply latency [us]: p50 {p['p50']:.0f}  p99 "
+                             f"{p['p99']:.0f}  max {p['max']:.0f}")
+        lines.append("topics:")
+        lines += [f"  {t:28s} {n:8d}" for t, n in self.topics.items()]
+        return "\n".join(lines)
+
+
+def _gaps(ipoc: np.ndarray) -> tuple[int, int]:
+    d = np.diff(ipoc[np.isfinite(ipoc)])
+    d = d[d > 0]
+    if d.size == 0:
+        return 0, 0
+    step = float(d.min())
+    big = d[d > step]
+    return int(big.size), int(np.sum(np.round(big / step) - 1))
+
+
+def summarize_recording(rec: Recording) -> RecordingSummary:
+    """The summary of one recording (module docstring)."""
+    cycles, late_by, gaps, lost, latency = {}, {}, {}, {}, {}
+    t_first, t_last = math.inf, -math.inf
+    late_replies = 0
+    for role in rec.roles():
+        tr = rec.trace(role)
+        cycles[role] = int(tr.t_s.size)
+        if tr.t_s.size:
+            t_first, t_last = min(t_first, float(tr.t_s[0])), max(t_last, float(tr.t_s[-1]))
+        delay = tr.robot_delay[np.isfinite(tr.robot_delay)]
+        late_by[role] = int(np.sum(np.clip(np.diff(delay), 0, None))) if delay.size > 1 else 0
+        gaps[role], lost[role] = _gaps(tr.ipoc)
+        late_replies += sum(1 for _, m in rec.messages.get(f"/{role}/rsi", []) if m.get("late"))
+        r = tr.reply_latency_us[np.isfinite(tr.reply_latency_us)]
+        latency[role] = ({"p50": float(np.percentile(r, 50)), "p99": float(np.percentile(r, 99)),
+                          "max": float(r.max())} if r.size else
+                         {"p50": None, "p99": None, "max": None})
+    status = rec.messages.get("/recorder/status", [])
+    dropped = dict(status[-1][1].get("dropped", {})) if status else {}
+    err = np.array([], dtype=float)
+    if "follower" in cycles:
+        e = rec.trace("follower").pointing_error_deg
+        err = e[np.isfinite(e)]
+    return RecordingSummary(
+        str(rec.path), rec.complete, t_last - t_first if math.isfinite(t_first) else 0.0,
+        cycles, rec.counts(), int(sum(dropped.values())), dropped, int(sum(late_by.values())),
+        late_by, late_replies, gaps, lost,
+        {"max": float(err.max()) if err.size else None,
+         "rms": float(np.sqrt(np.mean(err * err))) if err.size else None},
+        latency, rec.cut_reason)
