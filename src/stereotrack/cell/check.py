@@ -137,11 +137,12 @@ class CheckReport:
 
 def check_cell(cell: Any, duration_s: float = 60.0, *, controller: str | None = None,
                in_process: bool = False, files_dir: Any = None, seed: int = 0,
-               on_live: Any = None) -> CheckReport:
+               on_live: Any = None, record: Any = None) -> CheckReport:
     """The dry run (module docstring): the controller files generated into ``files_dir`` (a
     temporary folder when None), linted and read back against the cell file; the server takes
     its RSI contexts from the generated ethernet XML and the emulated controllers their
-    settings from the generated files; then one run per estimate."""
+    settings from the generated files; then one run per estimate (``record``: the runs'
+    recorders over loopback, :func:`~stereotrack.cell.dry_run.run_loopback`)."""
     import dataclasses
     import tempfile
     from pathlib import Path
@@ -189,6 +190,6 @@ def check_cell(cell: Any, duration_s: float = 60.0, *, controller: str | None = 
                     ("commanded", "kalman", "none")]
         else:
             runs = run_loopback(cell, duration_s, seed=seed, ethernet_configs=ethernet or None,
-                                emulated=emulated or None, on_live=on_live)
+                                emulated=emulated or None, on_live=on_live, record=record)
         return CheckReport(cell.follower.controller, duration_s, {r.estimate: r for r in runs},
                            tuple(problems), str(out) if files_dir is not None else None)

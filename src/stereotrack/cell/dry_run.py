@@ -221,10 +221,13 @@ def run_loopback(cell: CellFile, duration_s: float = 60.0,
                  estimates: tuple[str, ...] = ("commanded", "kalman", "none"), seed: int = 0,
                  controller: str | None = None, ethernet_configs: dict[str, Any] | None = None,
                  emulated: dict[str, EmulatorConfig] | None = None,
-                 on_live: Any = None) -> list[RunFigures]:
+                 on_live: Any = None, record: Any = None) -> list[RunFigures]:
     """One run per estimate on the same scripted motion (module docstring): a fresh server and
     fresh emulated robots each time, in two worker processes started once. ``emulated``: the
-    emulated controllers' settings (default: from the cell file)."""
+    emulated controllers' settings (default: from the cell file); ``record``: called with the
+    estimate, a context manager giving the run's :class:`stereotrack.recording.Recorder` (or
+    None)."""
+    import contextlib
     import dataclasses
     import time
 
@@ -245,9 +248,12 @@ def run_loopback(cell: CellFile, duration_s: float = 60.0,
             sessions = assemble(cell, operator, estimate=estimate, local=True,
                                 ethernet_configs=ethernet_configs, duration_s=duration_s)
             t0 = [0.0]
-            with UdpEndpoint("127.0.0.1", 0) as ep_f, UdpEndpoint("127.0.0.1", 0) as ep_l:
+            with UdpEndpoint("127.0.0.1", 0) as ep_f, UdpEndpoint("127.0.0.1", 0) as ep_l, (
+                    record(estimate) if record is not None else contextlib.nullcontext()) as rec:
                 server = RsiServer(sessions.follower, ep_f, ServerOptions(duration_s=duration_s),
                                    others=((sessions.leader, ep_l),))
+                if rec is not None:
+                    rec.attach_server(server)
 
                 def start(ep_f: Any = ep_f, ep_l: Any = ep_l, sessions: Any = sessions,
                           t0: list = t0) -> None:
@@ -258,8 +264,10 @@ def run_loopback(cell: CellFile, duration_s: float = 60.0,
                     w_follower.start(f_cfg, ep_f.address, duration_s + 1.0, T_f / 2,
                                      cell.follower.model)
 
-                server.run(on_start=start, on_live=on_live,
-                           live_interval_s=0.05 if on_live is not None else 1.0)
+                summary = server.run(on_start=start, on_live=on_live,
+                                     live_interval_s=0.05 if on_live is not None else 1.0)
+                if rec is not None:
+                    rec.finish_server(server, summary)
             f_rep = w_follower.result(30.0)
             l_rep = w_leader.result(30.0)
             if f_rep.clock_start_s is None or l_rep.clock_start_s is None:

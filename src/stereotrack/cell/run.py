@@ -71,10 +71,12 @@ def operator_input(cell: CellFile, kind: str | None = None) -> OperatorInput:
 
 def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float | None = None,
              local: bool = False, on_start: Any = None,
-             operator: OperatorInput | None = None, on_live: Any = None) -> CellRunSummary:
+             operator: OperatorInput | None = None, on_live: Any = None,
+             recorder: Any = None) -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
-    ``on_live`` also gets the live figures (a viewer)."""
+    ``on_live`` also gets the live figures (a viewer); ``recorder`` (a
+    :class:`stereotrack.recording.Recorder`) records both robots."""
     from contextlib import ExitStack
 
     from stereotrack.cell.assemble import assemble
@@ -109,8 +111,12 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
                 printed[0] = int(f.t_s)
                 _print_live(f)
 
+        if recorder is not None:
+            recorder.attach_server(server)
         follower_summary = server.run(on_start=start, on_live=live,
                                       live_interval_s=0.05 if on_live is not None else 1.0)
+        if recorder is not None:
+            recorder.finish_server(server, follower_summary)
         leader_summary = sessions.leader.stats.summary(sessions.leader.link)
     return CellRunSummary(follower_summary, leader_summary, tuple(sessions.drive.dead_man.stops),
                           sessions.drive.lost)

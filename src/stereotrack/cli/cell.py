@@ -10,6 +10,13 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
+from stereotrack.cli.record_option import (
+    add_record_argument,
+    cell_text,
+    per_run_recording,
+    recording,
+)
+
 __all__ = ["register"]
 
 
@@ -64,6 +71,7 @@ def _register_check(cell: argparse._SubParsersAction) -> None:
     c.add_argument("--seed", type=int, default=0, help="the scripted operator's seed")
     c.add_argument("--json", action="store_true", help="print one JSON object instead")
     _view_options(c)
+    add_record_argument(c)  # one file per run: PATH-commanded.mcap, PATH-kalman.mcap, ...
     c.set_defaults(func=_check)
 
 
@@ -86,6 +94,7 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
     r.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write both robots' statistics as JSON")
     _view_options(r)
+    add_record_argument(r)
     r.set_defaults(func=_run)
 
 
@@ -132,7 +141,7 @@ def _check(args: argparse.Namespace) -> int:
     with _viewer(args, cell, "stereotrack cell check") as put:
         report = check_cell(cell, args.duration_s, controller=args.controller,
                             in_process=args.in_process, files_dir=args.out, seed=args.seed,
-                            on_live=put)
+                            on_live=put, record=per_run_recording(args, "cell check", args.cell))
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, allow_nan=True))
     else:
@@ -148,9 +157,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
     cell = load_cell_file(args.cell)
-    with _viewer(args, cell, "stereotrack cell run") as put:
+    with _viewer(args, cell, "stereotrack cell run") as put, recording(
+            args, "cell run", cell_file=cell_text(args.cell)) as rec:
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,
-                           local=args.local, on_live=put)
+                           local=args.local, on_live=put, recorder=rec)
     print(summary.format_text())
     if args.stats_json is not None:
         args.stats_json.write_text(json.dumps(summary.to_dict(), indent=2, allow_nan=True))

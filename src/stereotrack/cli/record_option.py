@@ -9,7 +9,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_record_argument", "check_extra", "recorder_options", "recording"]
+__all__ = ["add_record_argument", "cell_text", "check_extra", "per_run_recording",
+           "record_simulation", "recorder_options", "recording"]
 
 
 def add_record_argument(parser: argparse.ArgumentParser, *, image_hz: float = 0.0) -> None:
@@ -60,3 +61,45 @@ def recording(args: argparse.Namespace, command: str, config: Any = None,
 
         print(f"recorded {sum(report.counts.values())} messages to {args.record} "
               f"({sum(report.dropped.values())} samples dropped)", file=sys.stderr)
+
+
+def record_simulation(args: argparse.Namespace, result: Any, summary: Any) -> None:
+    """``simulate --record``: the finished run into the file."""
+    import sys
+
+    check_extra()
+    from stereotrack.recording.recorder import Recorder
+    from stereotrack.recording.simulation import write_simulation
+
+    Recorder(args.record)  # the path's checks
+    report = write_simulation(args.record, result, summary=summary,
+                              options=recorder_options(args))
+    print(f"recorded {sum(report.counts.values())} messages to {args.record}", file=sys.stderr)
+
+
+def cell_text(path: Path | None) -> str:
+    """The cell file's text, for the recording's metadata (None: the shipped example)."""
+    if path is not None:
+        return Path(path).read_text(encoding="utf-8")
+    from importlib import resources
+
+    from stereotrack.cell.cell_file import DEFAULT_FILE
+
+    return (resources.files("stereotrack.cell") / "cells" / DEFAULT_FILE).read_text("utf-8")
+
+
+def per_run_recording(args: argparse.Namespace, command: str, cell_path: Path | None) -> Any:
+    """``cell check --record PATH.mcap``: one file per run, ``PATH-<estimate>.mcap``; returns
+    the factory the dry run calls with each estimate (None without ``--record``)."""
+    if getattr(args, "record", None) is None:
+        return None
+    base: Path = args.record
+    text = cell_text(cell_path)
+
+    def record(estimate: str) -> Any:
+        run = argparse.Namespace(**{**vars(args), "record": base.with_name(
+            f"{base.stem}-{estimate}{base.suffix}")})
+        return recording(run, f"{command} ({estimate})", {"estimate": estimate},
+                         cell_file=text)
+
+    return record

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from stereotrack.cli.arguments import output_dir, seed, tcp_port
+from stereotrack.cli.record_option import add_record_argument, record_simulation
 
 __all__ = ["add_sim_arguments", "config_from_args", "register"]
 
@@ -67,6 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="viewer port on 127.0.0.1 (--view)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
     p.add_argument("--view-seconds", type=float, default=None, help=argparse.SUPPRESS)
+    add_record_argument(p, image_hz=2.0)
     p.set_defaults(func=run)
 
 
@@ -86,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
     summary = summarize(result)
     if args.out is not None:
         write_outputs(result, summary, args.out)
+    if args.record is not None:
+        record_simulation(args, result, summary)
     if args.json:
         print(json.dumps(summary.to_dict()))
     else:

@@ -20,6 +20,7 @@ many messages each topic got and how many rows each ring dropped.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import multiprocessing as mp
@@ -59,6 +60,8 @@ def run_metadata(command: str, config: Any = None, **texts: str) -> dict[str, di
                "%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            **{f"version_{p}": ver(p) for p in ("stereotrack", "numpy", "pin", "mcap")}}
     out = {"run": run}
+    if dataclasses.is_dataclass(config) and not isinstance(config, type):
+        config = dataclasses.asdict(config)
     cfg = {} if config is None else {"json": json.dumps(config, default=str)}
     cfg.update(texts)
     if cfg:

@@ -28,11 +28,20 @@ from stereotrack.recording.writer import RecorderOptions, RecordingWriter, Strea
 __all__ = ["write_simulation"]
 
 
-def write_simulation(path: str | Path, result: Any, cell: Any, summary: Any, *,
+def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: Any = None, *,
                      options: RecorderOptions | None = None, command: str = "simulate"
                      ) -> WriterReport:
-    """Write ``result`` (a SimResult of ``cell``) and its ``summary`` (RunSummary) to ``path``."""
+    """Write ``result`` (a SimResult of ``cell``; None: the scenario's paper cell, as
+    :func:`~stereotrack.sim.simulate` takes it) and its ``summary`` (None: summarize it) to
+    ``path``."""
+    from stereotrack.sim import paper_cell, summarize
     from stereotrack.sim.follower import STATUS_CODES
+    from stereotrack.sim.scenarios import scenario_defaults
+
+    if cell is None:
+        base = scenario_defaults(result.config.scenario).leader_base_m
+        cell = paper_cell() if base is None else paper_cell(leader_base_m=base)
+    summary = summary if summary is not None else summarize(result)
 
     options = options or RecorderOptions(image_rate_hz=2.0)
     names = {code: str(s.value) for s, code in STATUS_CODES.items()}

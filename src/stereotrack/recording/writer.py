@@ -172,9 +172,8 @@ class RecordingWriter:
         if o.tf_rate_hz > 0 and self._links and t >= self._next_tf:
             self._next_tf = t + 1.0 / o.tf_rate_hz
             self._transforms(t)
-        if o.image_rate_hz > 0 and t >= self._next_image:
+        if o.image_rate_hz > 0 and t >= self._next_image and self._image(t):
             self._next_image = t + 1.0 / o.image_rate_hz
-            self._image(t)
         if t >= self._next_status:
             self._next_status = t + 1.0
             self.status(t)
@@ -203,21 +202,23 @@ class RecordingWriter:
         if transforms:
             self.sink.write("/tf", t_ns, {"transforms": transforms})
 
-    def _image(self, t_s: float) -> None:
+    def _image(self, t_s: float) -> bool:
+        """The camera's picture now; False: no follower cycle yet (try again)."""
         if self._image_failed or "follower" not in self._links:
-            return
+            return True
         row_f = self._latest.get("follower")
         if row_f is None:
-            return
+            return False
         try:
             png = self._render(row_f)
         except Exception as exc:  # noqa: BLE001 - a picture is not worth the recording
             log.warning("no camera image in the recording: %s", exc)
             self._image_failed = True
-            return
+            return True
         self.sink.write(IMAGE_TOPIC, self.t_ns(t_s), {
             "timestamp": time_fields(self.t_ns(t_s)), "frame_id": "follower/camera",
             "data": base64.b64encode(png).decode(), "format": "png"})
+        return True
 
     def _render(self, row_f: np.ndarray) -> bytes:
         from stereotrack.robot import Robot

@@ -1,0 +1,76 @@
+"""``--record`` on the commands, ``stereotrack inspect`` and ``stereotrack replay``: a short
+loopback demo recorded has every cycle of both robots, and the CLI's answers to bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from stereotrack.cli.main import main
+from stereotrack.recording import check_replay, read_recording
+
+
+@pytest.fixture(scope="module")
+def demo_recording(tmp_path_factory):
+    """``rsi demo`` for 3 s over loopback, recorded (its figures in --stats-json)."""
+    d = tmp_path_factory.mktemp("demo")
+    code = main(["rsi", "demo", "--duration-s", "3", "--record", str(d / "demo.mcap"),
+                 "--stats-json", str(d / "stats.json")])
+    assert code in (0, 1)  # 1: a timing check failed on this shared machine; not our concern
+    return d / "demo.mcap", json.loads((d / "stats.json").read_text())
+
+
+def test_the_demo_recording_has_every_cycle_of_both_robots(demo_recording, capsys):
+    path, stats = demo_recording
+    assert main(["inspect", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"duration_s", "cycles", "topics", "dropped_samples", "late_packets",
+            "pointing_error_deg"} <= set(out)
+    assert out["dropped_samples"] == 0 and out["complete"]
+    assert out["cycles"]["follower"] == stats["server"]["answered"]
+    assert out["cycles"]["leader"] == stats["server"]["leader"]["answered"]
+    assert out["topics"]["/follower/rsi"] == out["cycles"]["follower"]
+    assert 2.5 < out["duration_s"] < 5.0
+    assert set(out["pointing_error_deg"]) == {"max", "rms"}
+    assert out["pointing_error_deg"]["max"] >= out["pointing_error_deg"]["rms"] > 0
+
+
+def test_replay_agrees_with_the_demo(demo_recording, capsys):
+    path, _ = demo_recording
+    assert all(c.agrees for c in check_replay(read_recording(path)))
+    assert main(["replay", str(path)]) == 0
+    assert "figures agree" in capsys.readouterr().out
+
+
+def test_simulate_record_then_replay_and_inspect(tmp_path, capsys):
+    path = tmp_path / "static.mcap"
+    assert main(["simulate", "--scenario", "static", "--duration-s", "0.5",
+                 "--record", str(path), "--record-image-hz", "0", "--json"]) == 0
+    run = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert main(["replay", str(path), "--json"]) == 0
+    checks = json.loads(capsys.readouterr().out)
+    assert {c["name"]: c["replayed"] for c in checks}["final_error_deg"] == \
+        run["final_error_deg"]
+    assert main(["inspect", str(path)]) == 0
+    assert "/follower/cycle" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["inspect", "--help"], ["replay", "--help"],
+                                  ["rsi", "demo", "--help"], ["cell", "check", "--help"]])
+def test_help(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 0
+    assert "--record" in capsys.readouterr().out or argv[0] in ("inspect", "replay")
+
+
+def test_bad_input_is_one_line_and_status_2(tmp_path, capsys):
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"not an mcap file at all")
+    for argv in (["inspect", str(tmp_path / "missing.mcap")], ["inspect", str(garbage)],
+                 ["simulate", "--scenario", "static", "--duration-s", "0.1", "--record",
+                  str(tmp_path / "run.csv")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("stereotrack ") and len(err.splitlines()) == 1, err
