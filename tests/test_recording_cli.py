@@ -74,3 +74,16 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip()
         assert err.startswith("stereotrack ") and len(err.splitlines()) == 1, err
+
+
+def test_view_records_its_frames(tmp_path, capsys):
+    pytest.importorskip("viser")
+    path = tmp_path / "view.mcap"
+    assert main(["view", "--no-browser", "--port", "0", "--once", "--duration-s", "0.3",
+                 "--realtime-factor", "4", "--scenario", "tracking", "--record",
+                 str(path)]) == 0
+    rec = read_recording(path)
+    frames = int(capsys.readouterr().err.split("recorded ")[1].split()[0])
+    assert rec.complete and rec.counts()["/follower/cycle"] == frames > 10
+    assert rec.counts()["/leader/cycle"] == frames and rec.counts()["/tf"] > 0
+    assert rec.messages["/target"][0][1]["p_true_world_m"] is not None

@@ -60,7 +60,8 @@ def recording(args: argparse.Namespace, command: str, config: Any = None,
         import sys
 
         print(f"recorded {sum(report.counts.values())} messages to {args.record} "
-              f"({sum(report.dropped.values())} samples dropped)", file=sys.stderr)
+              f"({sum(report.dropped.values())} samples dropped; the writer used "
+              f"{report.cpu_s:.1f} s of CPU)", file=sys.stderr)
 
 
 def record_simulation(args: argparse.Namespace, result: Any, summary: Any) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from stereotrack.cli.arguments import tcp_port
@@ -42,8 +43,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="camera horizontal field of view (default 60)")
     p.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"),
                    help="camera image size in pixels (default 640 480)")
-    p.add_argument("--record", type=Path, default=None, metavar="DIR",
-                   help="save the camera image of the first run as PNG frames and run.gif")
+    p.add_argument("--record", type=Path, default=None, metavar="DIR|PATH.mcap",
+                   help="save the camera image of the first run as PNG frames and run.gif in "
+                   "DIR; or, ending in .mcap, record every frame (both robots, the target, "
+                   "the link transforms, the camera at 2 Hz) in an MCAP file (extra "
+                   "'record'; docs/recording.md)")
     p.add_argument("--record-fps", type=float, default=10.0, help="frames per second of run time")
     p.add_argument("--once", action="store_true",
                    help="stop at the end of the run instead of starting it over")
@@ -74,6 +78,21 @@ def _announce(url: str) -> None:
     print(f"stereotrack view: {url}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
 
 
+@contextmanager
+def _frame_recording(args: argparse.Namespace, config):  # noqa: ANN001, ANN202
+    """``--record PATH.mcap``: the viewer's cell and the recording of its frames."""
+    from stereotrack.cli.record_option import check_extra
+
+    check_extra()
+    from stereotrack.recording.frames import FrameRecording
+    from stereotrack.sim import paper_cell
+
+    cell = paper_cell()
+    with FrameRecording(args.record, cell, config=config) as rec:
+        yield cell, rec
+    print(f"stereotrack view: recorded {rec.frames} frames to {args.record}", file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     import math
 
@@ -85,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise InvalidInputError("--speed", "a finite speed > 0 m/s", f"{args.speed}")
-    if args.record is not None:
+    mcap = args.record is not None and args.record.suffix == ".mcap"
+    if args.record is not None and not mcap:
         output_dir(args.record, "--record")
     camera = PinholeCamera(width_px=args.image_size[0], height_px=args.image_size[1],
                            fov_deg=args.fov_deg)
@@ -93,9 +113,14 @@ def run(args: argparse.Namespace) -> int:
     if args.input == "keyboard":
         print("keys: w/s forward/back, a/d left/right, r/f up/down, space stop, +/- speed",
               file=sys.stderr)
-    stats = serve_live(config, device, port=args.port, open_browser=not args.no_browser,
-                       camera=camera, loop=not args.once, realtime_factor=args.realtime_factor,
-                       record_dir=args.record, record_fps=args.record_fps, announce=_announce)
+    with ExitStack() as stack:
+        frames = stack.enter_context(_frame_recording(args, config)) if mcap else None
+        stats = serve_live(config, device, port=args.port, open_browser=not args.no_browser,
+                           camera=camera, loop=not args.once,
+                           realtime_factor=args.realtime_factor,
+                           record_dir=None if mcap else args.record, record_fps=args.record_fps,
+                           announce=_announce, cell=None if frames is None else frames[0],
+                           wrap_source=None if frames is None else frames[1].wrap)
     print(f"stereotrack view: {stats.steps} steps in {stats.wall_time_s:.1f} s "
           f"({stats.late_restarts} late)", file=sys.stderr)
     return 0

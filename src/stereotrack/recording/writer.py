@@ -19,6 +19,8 @@ import contextlib
 import logging
 import math
 import os
+import signal
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,6 +94,8 @@ class WriterReport(NamedTuple):
     counts: dict[str, int]
     dropped: dict[str, int]
     closed: bool
+    cpu_s: float = 0.0
+    """CPU time the writer used (its process; 0 in the recorder's own process)."""
 
 
 class RecordingWriter:
@@ -276,6 +280,10 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
     """The writer process (module docstring). Messages on ``conn``: ("metadata", name, dict),
     ("attach", name, media type, bytes), ("stop",); it answers "ready" once the file is open
     and its :class:`WriterReport` at the end."""
+    # Ctrl-C and SIGTERM reach the whole process group: the run brakes to rest on them and is
+    # still recorded; the writer ends on "stop", or when the recorder's process is gone
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
     with contextlib.suppress(OSError):
         os.nice(options.nice)
     writer = RecordingWriter(path, streams, options, clock_offset_ns, log_ring)
@@ -300,6 +308,6 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
             writer.drain()
         writer.drain()
     finally:
-        report = writer.close()
+        report = writer.close()._replace(cpu_s=time.process_time())
     with contextlib.suppress(BrokenPipeError, OSError):
         conn.send(report)

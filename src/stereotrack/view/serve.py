@@ -83,11 +83,15 @@ def serve_live(
     stop: threading.Event | None = None,
     max_wall_s: float | None = None,
     announce: Announce | None = None,
+    wrap_source: Callable[[FrameSource], FrameSource] | None = None,
 ) -> SessionStats:
-    """Run the cell live in the viewer (see module docstring); closes ``device`` at the end."""
+    """Run the cell live in the viewer (see module docstring); closes ``device`` at the end.
+    ``wrap_source``: what steps the run instead of it (a recording of its frames)."""
     try:
         cell = cell or paper_cell()
-        source = LiveRun(cell, config, device)
+        source: FrameSource = LiveRun(cell, config, device)
+        if wrap_source is not None:
+            source = wrap_source(source)
         viewer = open_viewer(cell, port=port, open_browser=open_browser, camera=camera,
                              announce=announce)
         return _serve(viewer, source, loop=loop, realtime_factor=realtime_factor,

@@ -79,8 +79,9 @@ class LeaderRsiTarget:
         self._state: TargetState | None = None
         self._t_fresh: float | None = None
         self.recorder: Any = None
-        """Called with (datagram, arrival time, reply latency ns or None, tool point or None)
-        after each answer and its forward kinematics (a recording; it must not block)."""
+        """Called with (datagram, its arrival [perf_counter s], reply latency ns or None, tool
+        point or None) after each answer and its forward kinematics (a recording; it must not
+        block)."""
 
     def poll(self, t_s: float) -> None:
         """Answer what has arrived, each answer sent before its forward kinematics is run."""
@@ -100,9 +101,10 @@ class LeaderRsiTarget:
                 self.reply_ns.add(t_ready - t0)
             t_s = time.perf_counter()
             self._update(msg, t_s)
-            if self.recorder is not None:
+            if self.recorder is not None:  # the arrival on this clock, as the follower's
                 state = self._state if self._t_fresh == t_s else None
-                self.recorder(msg, t_s, t_ready - t0 if sent else None,
+                t_arrival = t_s - max(0, time.time_ns() - t0) * 1e-9
+                self.recorder(msg, t_arrival, t_ready - t0 if sent else None,
                               None if state is None else state.p_m)
 
     def handle(self, data: bytes, address: tuple[str, int], t_s: float) -> bytes | None:
