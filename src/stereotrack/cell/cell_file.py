@@ -18,7 +18,12 @@ command runs on it when no file is given. Per robot (``[follower]``, ``[leader]`
 
 ``[follower.camera]``: ``frame`` (a frame of the model), or ``link`` with ``xyz_m`` and
 ``rpy_deg`` (a hand-eye transform link -> camera). ``[leader.target]``: ``point_m`` in the
-leader's tool0 frame. ``[operator]``: ``input`` (gamepad, keyboard, scripted),
+leader's tool0 frame. Optional, for ``stereotrack cell calibrate``
+(:mod:`stereotrack.calibration.marker`, defaults there): ``[follower.camera.intrinsics]``
+(``width_px``, ``height_px``, ``fx_px``, ``fy_px``, ``cx_px``, ``cy_px``, ``distortion`` = k1 k2
+p1 p2 k3, ``roll_deg`` of the sensor about the view axis) and ``[leader.marker]`` (the ArUco
+``dictionary``, ``id``, ``size_m``, its pose ``xyz_m``, ``rpy_deg`` in the leader's tool0).
+``[operator]``: ``input`` (gamepad, keyboard, scripted),
 ``max_speed_m_s``, ``dead_man_s``, ``workspace_min_m`` / ``workspace_max_m`` (world).
 ``collision``: a collision cell shipped with the package, by name, or a path to a collision
 TOML (:mod:`stereotrack.collision.cell_file`).
@@ -42,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from stereotrack.calibration.marker import ARUCO_DICTIONARIES, CameraIntrinsics, MarkerSpec
 from stereotrack.cell.toml_checks import Problem, TomlLines, TomlReader
 from stereotrack.errors import StereotrackError
 
@@ -151,6 +157,10 @@ class CellFile:
     collision_source: str
     description: str = ""
     base_dir: Path | None = field(default=None, compare=False)
+    marker: MarkerSpec = MarkerSpec()
+    """The calibration marker on the leader's tool ([leader.marker])."""
+    intrinsics: CameraIntrinsics = CameraIntrinsics()
+    """The follower camera's intrinsics ([follower.camera.intrinsics])."""
 
     def follower_robot(self) -> Any:
         """The follower (its base placed, its camera frame): a :class:`~stereotrack.robot.Robot`."""
@@ -183,7 +193,7 @@ _TOP_KEYS = {"name", "description", "collision", "follower", "leader", "operator
 
 
 def _robot(r: TomlReader, data: dict, role: str, defaults: RobotSpec) -> RobotSpec:
-    allowed = _ROBOT_KEYS | ({"camera"} if role == "follower" else {"target"})
+    allowed = _ROBOT_KEYS | ({"camera"} if role == "follower" else {"target", "marker"})
     t = r.table(data, role, allowed)
     d = defaults
     window = r.number(t, f"{role}.correction_window_deg", d.correction_window_deg, 0.0, 180.0,
@@ -241,7 +251,8 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     follower = _robot(r, data, "follower", _FOLLOWER)
     leader = _robot(r, data, "leader", _LEADER)
     cam = r.table(data.get("follower", {}) if isinstance(data.get("follower"), dict) else {},
-                  "follower.camera", {"frame", "link", "xyz_m", "rpy_deg"}, required=False)
+                  "follower.camera", {"frame", "link", "xyz_m", "rpy_deg", "intrinsics"},
+                  required=False)
     link = r.text(cam, "follower.camera.link", None)
     frame = r.text(cam, "follower.camera.frame", None if link else "tool0")
     if link is not None and frame is not None:
@@ -252,8 +263,10 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     camera = CameraSpec(frame if link is None else None, link,
                         r.vector(cam, "follower.camera.xyz_m", (0.0, 0.0, 0.0)),  # type: ignore[arg-type]
                         r.vector(cam, "follower.camera.rpy_deg", (0.0, 0.0, 0.0)))  # type: ignore[arg-type]
-    tgt = r.table(data.get("leader", {}) if isinstance(data.get("leader"), dict) else {},
-                  "leader.target", {"point_m"}, required=False)
+    intrinsics = _intrinsics(r, cam)
+    leader_table = data.get("leader", {}) if isinstance(data.get("leader"), dict) else {}
+    marker = _marker(r, leader_table)
+    tgt = r.table(leader_table, "leader.target", {"point_m"}, required=False)
     point = r.vector(tgt, "leader.target.point_m", (0.0, 0.0, 0.0))
     op = r.table(data, "operator", set(OperatorSpec.__dataclass_fields__), required=False)
     d = OperatorSpec()
@@ -276,12 +289,42 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
                                      f"by it")
     collision, collision_source = _collision(r, data, base_dir)
     cell = CellFile(name, source, follower, leader, camera, point, operator,  # type: ignore[arg-type]
-                    collision, collision_source, description, base_dir)
+                    collision, collision_source, description, base_dir, marker, intrinsics)
     if not r.problems:
         _check_models(r, cell)
     if r.problems:
         raise CellFileError(source, r.problems)
     return cell
+
+
+def _intrinsics(r: TomlReader, cam: dict) -> CameraIntrinsics:
+    key = "follower.camera.intrinsics"
+    t = r.table(cam, key, set(CameraIntrinsics.__dataclass_fields__), required=False)
+    d = CameraIntrinsics()
+    width = r.integer(t, f"{key}.width_px", d.width_px, 8, 8192)
+    height = r.integer(t, f"{key}.height_px", d.height_px, 8, 8192)
+    if t and ("width_px" in t or "height_px" in t) and not ({"fx_px", "cx_px"} <= t.keys()):
+        r.problem(key, "expected fx_px, fy_px, cx_px, cy_px with another image size")
+    return CameraIntrinsics(
+        width, height,
+        r.number(t, f"{key}.fx_px", d.fx_px, 0.0, 1e5, lo_open=True),
+        r.number(t, f"{key}.fy_px", d.fy_px, 0.0, 1e5, lo_open=True),
+        r.number(t, f"{key}.cx_px", d.cx_px, -1.0, float(width)),
+        r.number(t, f"{key}.cy_px", d.cy_px, -1.0, float(height)),
+        r.vector(t, f"{key}.distortion", d.distortion, 5),  # type: ignore[arg-type]
+        r.number(t, f"{key}.roll_deg", d.roll_deg, -360.0, 360.0))
+
+
+def _marker(r: TomlReader, leader_table: dict) -> MarkerSpec:
+    key = "leader.marker"
+    t = r.table(leader_table, key, set(MarkerSpec.__dataclass_fields__), required=False)
+    d = MarkerSpec()
+    return MarkerSpec(
+        r.choice(t, f"{key}.dictionary", d.dictionary, ARUCO_DICTIONARIES),
+        r.integer(t, f"{key}.id", d.id, 0, 999),
+        r.number(t, f"{key}.size_m", d.size_m, 0.01, 2.0),
+        r.vector(t, f"{key}.xyz_m", d.xyz_m),  # type: ignore[arg-type]
+        r.vector(t, f"{key}.rpy_deg", d.rpy_deg))  # type: ignore[arg-type]
 
 
 def _collision(r: TomlReader, data: dict, base_dir: Path | None) -> tuple[Any, str]:

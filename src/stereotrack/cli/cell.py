@@ -46,6 +46,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(func=_robot_files)
     _register_check(cell)
     _register_run(cell)
+    from stereotrack.cli.cell_calibrate import register_calibrate
+
+    register_calibrate(cell)
 
 
 def _register_check(cell: argparse._SubParsersAction) -> None:

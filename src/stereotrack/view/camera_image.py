@@ -12,6 +12,8 @@ Without the ``rtb-data`` meshes the leader is drawn as boxes along its links.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from stereotrack.robot import Robot
@@ -91,8 +93,15 @@ class CameraImageRenderer:
         return self._follower.camera_pose(np.asarray(q_follower_rad, dtype=float))
 
     def render(self, q_follower_rad: np.ndarray, q_leader_rad: np.ndarray | None,
-               p_target_world_m: np.ndarray | None) -> np.ndarray:
-        """The picture (H, W, 3) uint8 at these joints and target (no leader if None)."""
+               p_target_world_m: np.ndarray | None,
+               overlay: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
+               = None) -> np.ndarray:
+        """The picture (H, W, 3) uint8 at these joints and target (no leader if None).
+
+        ``overlay(image, inv_depth, x_world_m, R_world_image)``, if given, draws into the
+        rasterized picture (in place) before the cross-hair: e.g. the calibration marker
+        (:mod:`stereotrack.calibration.render`).
+        """
         x, R_wc = self.camera_pose(q_follower_rad)
         R_wi = self.camera.R_world_image(R_wc)
         world: list[np.ndarray] = [self._static_tris]
@@ -112,6 +121,8 @@ class CameraImageRenderer:
         cam = self.camera
         rasterize(image, inv_depth, tris_image, np.concatenate(cols), cam.focal_px,
                   cam.centre_px, cam.near_m, R_wi[2])
+        if overlay is not None:
+            overlay(image, inv_depth, x, R_wi)
         if self.crosshair:
             draw_crosshair(image, cam.centre_px)
         return image
