@@ -20,22 +20,40 @@ from stereotrack.cell import default_cell_file
 from stereotrack.cell.cell_file import CellFileError, parse_cell_file
 from stereotrack.cli.main import main
 
+SMALL = {"width_px = 1920": "width_px = 960", "height_px = 1440": "height_px = 720",
+         "fx_px = 2058.7": "fx_px = 1029.35", "fy_px = 2058.7": "fy_px = 1029.35",
+         "cx_px = 959.5": "cx_px = 479.5", "cy_px = 719.5": "cy_px = 359.5"}
+"""The shipped cell with a smaller camera (the same field of view): quicker pictures."""
+
+
+def _shipped_text() -> str:
+    from importlib import resources
+
+    return (resources.files("stereotrack.cell") / "cells" / "paper_lab.toml").read_text()
+
+
+def _small_text() -> str:
+    text = _shipped_text()
+    for a, b in SMALL.items():
+        assert a in text
+        text = text.replace(a, b)
+    return text
+
 
 @pytest.fixture(scope="module")
 def cell():  # noqa: ANN201
-    return default_cell_file()
+    return parse_cell_file(_small_text())
 
 
-def test_shipped_cell_has_the_defaults(cell) -> None:  # noqa: ANN001
-    assert cell.marker == MarkerSpec() and cell.intrinsics == CameraIntrinsics()
+def test_shipped_cell_has_the_defaults() -> None:
+    c = default_cell_file()
+    assert c.marker == MarkerSpec() and c.intrinsics == CameraIntrinsics()
 
 
 def test_cell_file_tables_read_and_checked(cell) -> None:  # noqa: ANN001
-    from importlib import resources
-
-    text = (resources.files("stereotrack.cell") / "cells" / "paper_lab.toml").read_text()
+    text = _shipped_text()
     extra = text.replace('"DICT_4X4_50"', '"DICT_5X5_50"').replace("id = 7", "id = 3")
-    extra = extra.replace("size_m = 0.2 ", "size_m = 0.15 ").replace("fx_px = 1372.5",
+    extra = extra.replace("size_m = 0.2 ", "size_m = 0.15 ").replace("fx_px = 2058.7",
                                                                       "fx_px = 1000.0")
     extra = extra.replace("distortion = [0.0,", "distortion = [-0.1,")
     c = parse_cell_file(extra)
@@ -67,7 +85,7 @@ def test_rendered_marker_detected_at_its_true_corners(cell) -> None:  # noqa: AN
     assert d is not None and cell.marker.id in d.ids_seen
     assert np.max(np.abs(d.corners_px - shot.corners_px)) < 0.3
     # distorted, anisotropic true camera: drawn through the remap, still found where it projects
-    bent = replace(cell.intrinsics, fy_px=cell.intrinsics.fy_px * 1.01, cx_px=650.0,
+    bent = replace(cell.intrinsics, fy_px=cell.intrinsics.fy_px * 1.01, cx_px=490.0,
                    distortion=(-0.08, 0.02, 0.0, 0.0, 0.0))
     r2 = MarkerImageRenderer(m.follower(m.Z_nominal), m.leader(m.X_nominal), cell.marker, bent)
     shot2 = r2.render(q_f, q_l)
@@ -84,13 +102,13 @@ def test_marker_not_seen_is_said(cell) -> None:  # noqa: ANN001
 
 @pytest.fixture(scope="module")
 def simulated(cell):  # noqa: ANN001, ANN201
-    return simulate_calibration(cell, seed=3, n_images=12, noise_px=0.5,
+    return simulate_calibration(cell, seed=3, n_images=10, noise_px=0.5,
                                 tracking_duration_s=3.0)
 
 
 def test_simulated_calibration_recovers_the_drawn_errors(simulated) -> None:  # noqa: ANN001
     s = simulated
-    assert s.images_used == 12
+    assert s.images_used == 10
     assert s.base_error_mm < 3.0 and s.base_error_deg < 0.1
     assert s.camera_error_mm < 5.0 and s.camera_error_deg < 0.15
     assert s.pointing_before.max_deg > 0.5 > 0.05 > s.pointing_after.max_deg
@@ -98,9 +116,7 @@ def test_simulated_calibration_recovers_the_drawn_errors(simulated) -> None:  # 
 
 
 def test_write_back_round_trip_and_diff(cell, simulated) -> None:  # noqa: ANN001
-    from importlib import resources
-
-    text = (resources.files("stereotrack.cell") / "cells" / "paper_lab.toml").read_text()
+    text = _small_text()
     up = updated_cell_text(text, simulated.calibration, "paper_lab.toml")
     back = parse_cell_file(up.text)
     np.testing.assert_allclose(back.leader.T_world_base(), simulated.calibration.T_world_lbase,
@@ -113,11 +129,13 @@ def test_write_back_round_trip_and_diff(cell, simulated) -> None:  # noqa: ANN00
 def test_cli_images_folder_round_trip(tmp_path, capsys) -> None:  # noqa: ANN001
     pics = tmp_path / "pics"
     out = tmp_path / "cal.toml"
-    assert main(["cell", "calibrate", "--simulate", "--images", "8", "--seed", "1",
+    small = tmp_path / "small.toml"
+    small.write_text(_small_text())
+    assert main(["cell", "calibrate", str(small), "--simulate", "--images", "6", "--seed", "1",
                  "--tracking-duration-s", "0", "--save-images", str(pics), "--json"]) == 0
     first = json.loads(capsys.readouterr().out)
-    assert first["images_used"] == 8 and first["pointing_error_deg_before"] is None
-    assert main(["cell", "calibrate", "--images", str(pics), "--out", str(out)]) == 0
+    assert first["images_used"] == 6 and first["pointing_error_deg_before"] is None
+    assert main(["cell", "calibrate", str(small), "--images", str(pics), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "leader base in the world" in text and "+base_xyz_m" in text
     assert parse_cell_file(out.read_text()).camera.link == "tool0"

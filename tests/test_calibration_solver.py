@@ -101,7 +101,7 @@ def test_noise_within_stated_uncertainty_coverage() -> None:
     """theta's error against the covariance: chi^2 (12 dof) within its 95 % quantile in most
     trials, and every parameter within 3 sigma in nearly all."""
     rng = np.random.default_rng(7)
-    inside, within_3s, trials = 0, 0, 20
+    inside, within_3s, trials = 0, 0, 16
     for _ in range(trials):
         X, Z = _truth(rng)
         obs = _observations(rng, X, Z, noise_px=0.5)

@@ -71,12 +71,12 @@ class MarkerSpec:
 
 @dataclass(frozen=True)
 class CameraIntrinsics:
-    width_px: int = 1280
-    height_px: int = 960
-    fx_px: float = 1372.5
-    fy_px: float = 1372.5
-    cx_px: float = 639.5
-    cy_px: float = 479.5
+    width_px: int = 1920
+    height_px: int = 1440
+    fx_px: float = 2058.7
+    fy_px: float = 2058.7
+    cx_px: float = 959.5
+    cy_px: float = 719.5
     distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
     """k1, k2, p1, p2, k3 (module docstring)."""
     roll_deg: float = -90.0

@@ -34,7 +34,7 @@ from stereotrack.robot import Robot
 
 __all__ = ["PlannedPose", "plan_poses", "solve_leader_ik"]
 
-_FOLLOWER_SPREAD_DEG = np.array([45.0, 25.0, 25.0, 70.0, 25.0, 90.0])
+_FOLLOWER_SPREAD_DEG = np.array([80.0, 40.0, 40.0, 90.0, 40.0, 120.0])
 
 
 @dataclass(frozen=True)
@@ -82,12 +82,25 @@ def _marker_rotation(normal_world: np.ndarray, rng: np.random.Generator, tilt_de
     return tilt @ R @ spin.as_matrix()
 
 
+def _aim_point(p_marker: np.ndarray, x_camera: np.ndarray, rng: np.random.Generator,
+               off_axis_rad: float) -> np.ndarray:
+    """A point beside the marker, seen from x_camera at up to ``off_axis_rad`` from it (in a
+    random direction): aimed at, it puts the marker off the picture's centre."""
+    d = p_marker - x_camera
+    dist = float(np.linalg.norm(d))
+    u = rng.normal(size=3)
+    u -= d * (u @ d) / dist**2
+    u /= np.linalg.norm(u)
+    return p_marker + u * dist * math.tan(rng.uniform(0.0, off_axis_rad))
+
+
 def plan_poses(follower: Robot, leader: Robot, q_follower_start_rad: np.ndarray,
                q_leader_start_rad: np.ndarray, marker: MarkerSpec, intrinsics: CameraIntrinsics,
                T_camera_optical: np.ndarray, workspace_min_m: np.ndarray,
                workspace_max_m: np.ndarray, n_images: int, seed: int = 0,
-               candidates_per_image: int = 3, tilt_deg: float = 30.0, spin_deg: float = 60.0,
-               min_side_px: float = 40.0, margin_px: float = 20.0) -> list[PlannedPose]:
+               candidates_per_image: int = 5, tilt_deg: float = 30.0, spin_deg: float = 60.0,
+               min_side_px: float = 40.0, margin_px: float = 20.0, off_axis: float = 0.7
+               ) -> list[PlannedPose]:
     """``n_images`` poses of both robots (module docstring), by the nominal models
     ``follower`` (its camera frame the nominal camera) and ``leader`` (camera frame tool0)."""
     from stereotrack.calibration.solver import _Problem
@@ -98,6 +111,9 @@ def plan_poses(follower: Robot, leader: Robot, q_follower_start_rad: np.ndarray,
     rng = np.random.default_rng(seed)
     controller = make_controller(follower, SimConfig(scenario="tracking"))
     x_cam0 = follower.camera_pose(q_follower_start_rad)[0]
+    half_fov = math.atan(0.5 * min(intrinsics.width_px / intrinsics.fx_px,
+                                   intrinsics.height_px / intrinsics.fy_px))
+    off_axis = off_axis * half_fov
     T_tool0_marker = marker.T_tool0_marker()
     lo, hi = np.asarray(workspace_min_m, float), np.asarray(workspace_max_m, float)
     pool: list[tuple[PlannedPose, np.ndarray]] = []
@@ -116,7 +132,8 @@ def plan_poses(follower: Robot, leader: Robot, q_follower_start_rad: np.ndarray,
         q0 = q_follower_start_rad + np.radians(_FOLLOWER_SPREAD_DEG) * rng.uniform(-1, 1, 6)
         margin = np.radians(5.0)
         q0 = np.clip(q0, follower.lower_rad + margin, follower.upper_rad - margin)
-        q_f = align(controller, q0, T_wm[:3, 3], tolerance_rad=1e-5, max_steps=400)
+        q_f = align(controller, q0, _aim_point(T_wm[:3, 3], x_cam0, rng, off_axis),
+                    tolerance_rad=1e-5, max_steps=400)
         T_wo = _T(follower, q_f) @ T_camera_optical
         T_om = np.linalg.inv(T_wo) @ T_wm
         P = marker.corners_marker_m() @ T_om[:3, :3].T + T_om[:3, 3]
