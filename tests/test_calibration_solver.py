@@ -12,12 +12,12 @@ from stereotrack.calibration import (
     CameraIntrinsics,
     DegeneratePosesError,
     MarkerSpec,
-    Observation,
     TooFewImagesError,
-    solve,
 )
+from stereotrack.calibration.observations import Observation
 from stereotrack.calibration.projection import chain_optical_marker, project_points
 from stereotrack.calibration.simulated import theta_between
+from stereotrack.calibration.solver import solve
 from stereotrack.calibration.transforms import perturbed
 from stereotrack.calibration.uncertainty import propagate
 
