@@ -62,11 +62,17 @@ def _min_distance(safe: SafePointingController, q: np.ndarray) -> float:
     return d.minimum()[1]
 
 
-def test_free_space_is_the_wrapped_controller_bit_for_bit():
-    robot, pointing, safe = _controllers(_cell(), range_weighting_gain=0.0)
+@pytest.mark.parametrize("compiled", [False, True])
+def test_free_space_is_the_wrapped_controller_bit_for_bit(compiled):
+    """The reference path runs the wrapped controller; the compiled one its compiled twin."""
+    from stereotrack.fast import FastPointingController
+
+    robot, pointing, safe = _controllers(_cell(), range_weighting_gain=0.0, compiled=compiled)
+    assert safe.compiled is compiled
+    inner = FastPointingController.from_reference(pointing) if compiled else pointing
     q = Q_HOME.copy()
     for _ in range(50):
-        a = pointing.step_unchecked(q, TARGET, None)
+        a = inner.step_unchecked(q, TARGET, None)
         b = safe.step_unchecked(q, TARGET, None)
         assert safe.last.mode is AvoidanceMode.FREE
         for field in a._fields:

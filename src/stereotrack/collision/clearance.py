@@ -24,7 +24,7 @@ from stereotrack.collision.model import CollisionModel
 from stereotrack.errors import InvalidInputError
 from stereotrack.robot import Robot
 
-__all__ = ["Clearance", "cell_collision_model", "clearance_m", "min_clearance"]
+__all__ = ["Clearance", "cell_collision_model", "clearance_m", "joint_rows", "min_clearance"]
 
 
 class Clearance(NamedTuple):
@@ -47,8 +47,9 @@ def cell_collision_model(follower: Robot, leader: Robot | None,
     return CollisionModel(follower, leader, _default_cell() if cell is None else cell)
 
 
-def _joint_rows(model: CollisionModel, q_follower_rad: np.ndarray,
-                q_leader_rad: np.ndarray | None) -> np.ndarray:
+def joint_rows(model: CollisionModel, q_follower_rad: np.ndarray,
+               q_leader_rad: np.ndarray | None) -> np.ndarray:
+    """(K, nq) rows [q_follower; q_leader] (the leader at rest if None), validated."""
     Qf = np.asarray(q_follower_rad, dtype=float)
     if Qf.ndim != 2 or Qf.shape[1] != model.n_follower:
         raise InvalidInputError("q_follower_rad", f"(K, {model.n_follower})", f"{Qf.shape}")
@@ -67,7 +68,7 @@ def _joint_rows(model: CollisionModel, q_follower_rad: np.ndarray,
 def clearance_m(model: CollisionModel, q_follower_rad: np.ndarray,
                 q_leader_rad: np.ndarray | None = None) -> np.ndarray:
     """(K,) clearance at each sample (rows of q; the leader at rest if its joints are None)."""
-    Q = _joint_rows(model, q_follower_rad, q_leader_rad)
+    Q = joint_rows(model, q_follower_rad, q_leader_rad)
     out = np.full(Q.shape[0], np.inf)
     if model.n_pairs == 0:
         return out
@@ -86,7 +87,7 @@ def min_clearance(model: CollisionModel, q_follower_rad: np.ndarray,
     if c.size == 0 or model.n_pairs == 0:
         return Clearance(float("inf"), -1, ("", ""))
     k = int(np.argmin(c))
-    Q = _joint_rows(model, q_follower_rad, q_leader_rad)
+    Q = joint_rows(model, q_follower_rad, q_leader_rad)
     i = pin.computeDistances(model.model, model.data, model.geometry_model,
                              model.geometry_data, Q[k])
     return Clearance(float(c[k]), k, model.pair_names[i])

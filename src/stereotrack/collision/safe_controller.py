@@ -129,6 +129,9 @@ class SafePointingController(ControllerWrapper):
             from ``leader_source`` before the follower holds still (module docstring).
         task_regularization: mu of the switched solve (see :mod:`bounded_least_squares`).
         bound_softness: 1/rho, the softness of the damper bounds in the switched solve.
+        compiled: run the cycle compiled (:mod:`stereotrack.fast.safe_cycle`, tested equal to
+            the code below, which stays the specification and runs where the compiled path
+            does not cover the settings); False: always this module's code.
     """
 
     def __init__(
@@ -142,6 +145,7 @@ class SafePointingController(ControllerWrapper):
         leader_stale_s: float = 0.1,
         task_regularization: float = 1e-3,
         bound_softness: float = 1e-6,
+        compiled: bool = True,
     ) -> None:
         robot = pointing.robot
         if collision.n_follower != robot.n_joints:
@@ -166,6 +170,21 @@ class SafePointingController(ControllerWrapper):
         self._upper = robot.upper_rad - pointing.joint_margin_rad
         self._w0 = np.asarray(pointing.joint_weights, dtype=float)
         self.reset()
+        self._compiled = self._compile() if compiled else None
+
+    def _compile(self):  # noqa: ANN202 (stereotrack.fast is imported on demand)
+        from stereotrack.fast.safe_controller import CompiledSafeCycle
+
+        try:
+            return CompiledSafeCycle(self)
+        except InvalidInputError as exc:
+            log.info("compiled safe cycle unavailable, using the reference: %s", exc)
+            return None
+
+    @property
+    def compiled(self) -> bool:
+        """True when the compiled kernel runs the cycle."""
+        return self._compiled is not None
 
     # -- state (the wrapped controller's settings: ControllerWrapper) -------------------------
     def reset(self) -> None:
@@ -205,6 +224,8 @@ class SafePointingController(ControllerWrapper):
         """:meth:`step` without input validation."""
         if self.leader_source is not None and not self._take_leader_sample(self.leader_source()):
             return self._hold_leader_unknown(q, p)
+        if self._compiled is not None:
+            return self._step_compiled(q, p, p_dot)
         cm = self.collision
         self.distances.update(cm.joint_vector(q, self._q_leader))
         pairs = self._near_pairs()
@@ -217,6 +238,16 @@ class SafePointingController(ControllerWrapper):
         contact = any(pr.distance_m <= CONTACT_M for pr in pairs)
         self._log_contacts(pairs)
         self._finish(mode, len(pairs), enforced, violation, contact)
+        return step
+
+    def _step_compiled(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None
+                       ) -> ControlStep:
+        fast = self._compiled
+        step, _ = fast.step(q, p, p_dot, self._q_leader, self._q_dot_leader)
+        self.last = AvoidanceInfo(*fast.info_fields())
+        if self.last.mode is not AvoidanceMode.FREE and (self.last.in_contact
+                                                         or self._contact_pairs):
+            self._log_contact_distances(fast.contact_pairs())
         return step
 
     def _take_leader_sample(self, sample: object) -> bool:
@@ -271,13 +302,15 @@ class SafePointingController(ControllerWrapper):
         self.last = AvoidanceInfo(mode, d, names, active, enforced, violation, contact)
 
     def _log_contacts(self, pairs: list[PairDistance]) -> None:
-        now = {pr.pair for pr in pairs if pr.distance_m <= CONTACT_M}
-        for i in now - self._contact_pairs:
+        self._log_contact_distances({pr.pair: pr.distance_m for pr in pairs
+                                     if pr.distance_m <= CONTACT_M})
+
+    def _log_contact_distances(self, now: dict[int, float]) -> None:
+        for i in now.keys() - self._contact_pairs:
             a, b = self.collision.pair_names[i]
             log.warning("collision geometry in contact: %s and %s (distance %.4f m); "
-                        "pushing apart with avoidance primary", a, b,
-                        next(pr.distance_m for pr in pairs if pr.pair == i))
-        self._contact_pairs = now
+                        "pushing apart with avoidance primary", a, b, now[i])
+        self._contact_pairs = set(now)
 
     # -- the solve ----------------------------------------------------------------------------
     def _solve(self, q: np.ndarray, p: np.ndarray, p_dot: np.ndarray | None,

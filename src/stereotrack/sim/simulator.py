@@ -27,7 +27,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from stereotrack.collision import SafePointingController, cell_collision_model, clearance_m
+from stereotrack.collision import (
+    CollisionModel,
+    SafePointingController,
+    cell_collision_model,
+    clearance_m,
+)
+from stereotrack.collision.clearance import joint_rows
 from stereotrack.controller import HELD_STATUSES, PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
@@ -221,6 +227,30 @@ def align(controller: PointingController, q0_rad: np.ndarray, p_world_m: np.ndar
     return q
 
 
+def _angle_errors(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.ndarray:
+    """:func:`angle_errors_rad`, compiled where the robot's kinematics allow (tested equal)."""
+    from stereotrack.fast.sim_loop import angle_errors_fast
+
+    try:
+        return angle_errors_fast(robot, q_rad, p_world_m)
+    except InvalidInputError:
+        return angle_errors_rad(robot, q_rad, p_world_m)
+
+
+def _clearance_rows(collision: CollisionModel, q_rad: np.ndarray, q_leader: np.ndarray | None,
+                    rows: np.ndarray) -> np.ndarray:
+    """The clearance at the given samples: compiled (:mod:`stereotrack.fast.distances`, tested
+    against coal to 1e-9 m), or with Pinocchio + coal for geometry the compiled path lacks."""
+    from stereotrack.fast.distances import FastCellDistances, fast_clearance
+
+    ql = None if q_leader is None else q_leader[rows]
+    try:
+        fast = FastCellDistances(collision)
+    except InvalidInputError:
+        return clearance_m(collision, q_rad[rows], ql)
+    return fast_clearance(fast, joint_rows(collision, q_rad[rows], ql))[0]
+
+
 def simulate(
     config: SimConfig,
     cell: Cell | None = None,
@@ -278,24 +308,32 @@ def simulate(
             controller, collision,
             leader_source=None if leader_rows is None else leader_rows.__next__)
     p_dot_ctrl = None if v_ctrl is None else v_ctrl[:K]
-    if config.avoid:
-        run: FollowerRun = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+    clearance = None
+    if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
+        from stereotrack.fast.sim_loop import run_safe_follower_fast
+
+        safe = run_safe_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl,
+                                      None if q_leader is None else q_leader[:K], progress)
+        run = FollowerRun(safe.q_rad, safe.q_dot_rad_s, safe.error, safe.status)
+        clearance = np.empty(K + 1)
+        clearance[:K] = safe.clearance_m
+        clearance[K] = _clearance_rows(collision, run.q_rad, q_leader, np.array([K]))[0]
+    elif config.avoid:
+        run = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
     else:  # the compiled loop: the same cycle as run_follower (tested to 1e-9), ~50x faster
         from stereotrack.fast.follower import run_follower_fast
 
         fast = run_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
         run = FollowerRun(fast.q_rad, fast.q_dot_rad_s, fast.error, fast.status)
-    theta = angle_errors_rad(follower, run.q_rad, p_true)
-    clearance = None
-    if collision is not None:
+    theta = _angle_errors(follower, run.q_rad, p_true)
+    if collision is not None and clearance is None:
         # every cycle where clearance is the point (avoidance on, the crossing scenario);
-        # elsewhere every ~20 ms (coal costs ~50 us a sample), the rows between left nan
+        # elsewhere every ~20 ms, the rows between left nan
         stride = (1 if config.avoid or config.scenario == "crossing"
                   else max(1, int(round(CLEARANCE_SAMPLE_S / config.period_s))))
         rows = np.unique(np.r_[np.arange(0, K + 1, stride), K])
         clearance = np.full(K + 1, np.nan)
-        clearance[rows] = clearance_m(collision, run.q_rad[rows],
-                                      None if q_leader is None else q_leader[rows])
+        clearance[rows] = _clearance_rows(collision, run.q_rad, q_leader, rows)
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
                      time.perf_counter() - started, clearance)

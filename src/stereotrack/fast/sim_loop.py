@@ -1,0 +1,158 @@
+"""The simulator's per-cycle figures, compiled: angle errors over a run, the safe follower loop.
+
+* :func:`angle_errors_fast`: theta_k = angle(e3(q_k), p_k - x(q_k)) = atan2(|e3 x z|, e3 . z),
+  z = p_k - x(q_k), for every row (nan where |z| < 1e-9 m), as
+  :func:`stereotrack.sim.simulator.angle_errors_rad` (the reference, a Python loop).
+* :func:`run_safe_follower_fast`: the follower's closed loop with a compiled
+  :class:`~stereotrack.collision.SafePointingController` (the update of
+  :func:`stereotrack.sim.follower.run_follower`), the leader's joints q_leader[k] each cycle
+  and their speeds as the safe controller takes them from its ``leader_source`` (backward
+  difference over the period, zero on the first cycle). It also returns the clearance at
+  every cycle (the smallest pair distance at (q_k, q_leader_k), which the cycle computes anyway)
+  and the avoidance mode of each cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.controller import PointingController
+from stereotrack.fast.compile_cache import warm
+from stereotrack.fast.controller import FastPointingController
+from stereotrack.fast.jit import kernel
+from stereotrack.fast.kinematics import camera_state_into
+from stereotrack.fast.layout import (
+    S_PERIOD,
+    V0,
+    VEC_ROBOT_LOWER,
+    VEC_ROBOT_SPEED,
+    VEC_ROBOT_UPPER,
+    pack_params,
+)
+from stereotrack.fast.safe_cycle import W_MIN_D, W_MODE, safe_cycle
+from stereotrack.fast.workspace import OUT_ERROR, OUT_M, borrowed, views, work_shape
+from stereotrack.robot import Robot
+from stereotrack.tasks import make_task
+
+__all__ = ["SafeFollowerRun", "angle_errors_fast", "run_safe_follower_fast"]
+
+
+class SafeFollowerRun(NamedTuple):
+    q_rad: np.ndarray
+    """(K+1, n) joint positions."""
+    q_dot_rad_s: np.ndarray
+    """(K, n) commanded speeds (after the robot's speed clip)."""
+    error: np.ndarray
+    """(K, m) task error."""
+    status: np.ndarray
+    """(K,) int8 status codes (positions in ControlStatus)."""
+    clearance_m: np.ndarray
+    """(K,) smallest pair distance at (q_k, q_leader_k)."""
+    mode: np.ndarray
+    """(K,) int8 avoidance mode codes (stereotrack.fast.safe_cycle.MODE_*)."""
+
+
+@kernel
+def _angle_errors_kernel(params, work, Q, P, out):
+    n = Q.shape[1]
+    work = borrowed(work)
+    (x, R, J, Rj, pj, aj, y, u, dy_dq, dy_dp, psi, Jt, TJ, r, F, lo, hi, sw, q_fixed,
+     Jd, J0, Js, V, sig, tmp, tmp2) = views(work, n)
+    for k in range(Q.shape[0]):
+        camera_state_into(params, Q[k], x, R, J, Rj, pj, aj)
+        z0 = P[k, 0] - x[0]
+        z1 = P[k, 1] - x[1]
+        z2 = P[k, 2] - x[2]
+        d = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+        e0, e1, e2 = R[0, 2], R[1, 2], R[2, 2]
+        c = e0 * z0 + e1 * z1 + e2 * z2
+        s0 = e1 * z2 - e2 * z1
+        s1 = e2 * z0 - e0 * z2
+        s2 = e0 * z1 - e1 * z0
+        s = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+        out[k] = math.atan2(s, c) if d >= 1e-9 else math.nan
+
+
+def angle_errors_fast(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.ndarray:
+    """theta_k for each row (module docstring); q_rad (K, n), p_world_m (K, 3)."""
+    params = pack_params(PointingController(robot, make_task("stereographic")))
+    Q = np.ascontiguousarray(q_rad, dtype=np.float64)
+    P = np.ascontiguousarray(p_world_m, dtype=np.float64)
+    work = np.zeros(work_shape(robot.n_joints))
+    out = np.empty(Q.shape[0])
+    warm(_angle_errors_kernel, (params, work, Q[:0], P[:0], out[:0]), "compiled angle errors")
+    _angle_errors_kernel(params, work, Q, P, out)
+    return out
+
+
+@kernel
+def _safe_follower_kernel(params, work, C, pairs, W, P, P_dot, has_p_dot, Ql, k0, k1, Q, Qd,
+                          E, S, D, M, q_dot_leader):
+    n = Q.shape[1]
+    nl = Ql.shape[1]
+    T = params[S_PERIOD]
+    for k in range(k0, k1):
+        if nl > 0:
+            for j in range(nl):
+                q_dot_leader[j] = 0.0 if k == 0 else (Ql[k, j] - Ql[k - 1, j]) / T
+        q = Q[k]
+        q_dot = Qd[k]
+        status = safe_cycle(params, work, C, pairs, W, q, P[k],
+                            P_dot[k] if has_p_dot else P_dot[0],
+                            Ql[k] if nl > 0 else q_dot_leader, q_dot_leader, q_dot)
+        for j in range(n):
+            v_max = params[V0 + VEC_ROBOT_SPEED * n + j]
+            v = min(max(q_dot[j], -v_max), v_max)
+            q_dot[j] = v
+            Q[k + 1, j] = min(max(q[j] + v * T, params[V0 + VEC_ROBOT_LOWER * n + j]),
+                              params[V0 + VEC_ROBOT_UPPER * n + j])
+        m = int(work[0, OUT_M])
+        for i in range(E.shape[1]):
+            E[k, i] = work[0, OUT_ERROR + i] if i < m else 0.0
+        S[k] = status
+        D[k] = W[0, W_MIN_D]
+        M[k] = int(W[0, W_MODE])
+
+
+def run_safe_follower_fast(
+    safe,  # noqa: ANN001 (a SafePointingController with a compiled cycle)
+    q0_rad: np.ndarray,
+    p_world_m: np.ndarray,
+    p_dot_world_m_s: np.ndarray | None,
+    q_leader_rad: np.ndarray | None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SafeFollowerRun:
+    """The loop of the module docstring over K target samples (arrays (K, 3), q_leader (K, nl)
+    or None: the collision model's rest pose, at rest)."""
+    fast = safe._compiled
+    pointing: FastPointingController = fast.pointing
+    robot = safe.robot
+    q0 = robot.check_joints(q0_rad, "q0_rad")
+    P = np.ascontiguousarray(p_world_m, dtype=np.float64)
+    K = P.shape[0]
+    n = robot.n_joints
+    nl = safe.collision.n_leader
+    if q_leader_rad is None:
+        Ql = np.tile(safe.collision.q_leader_rest_rad, (K, 1)).reshape(K, nl)
+    else:
+        Ql = np.ascontiguousarray(q_leader_rad[:K], dtype=np.float64).reshape(K, nl)
+    has_p_dot = p_dot_world_m_s is not None
+    P_dot = (np.ascontiguousarray(p_dot_world_m_s, dtype=np.float64) if has_p_dot
+             else np.zeros((1, 3)))
+    run = SafeFollowerRun(np.empty((K + 1, n)), np.empty((K, n)),
+                          np.zeros((K, safe.task.dim)), np.zeros(K, dtype=np.int8),
+                          np.empty(K), np.zeros(K, dtype=np.int8))
+    run.q_rad[0] = q0
+    q_dot_leader = np.zeros(max(nl, 1))
+    args = (pointing.params, pointing.work, fast.C, fast.pairs, fast.W, P, P_dot, has_p_dot, Ql)
+    warm(_safe_follower_kernel, (*args, 0, 0, *run, q_dot_leader), "compiled safe follower loop")
+    chunk = max(K // 20, 1) if progress is not None else max(K, 1)
+    for k0 in range(0, K, chunk):
+        if progress is not None:
+            progress(k0, K)
+        _safe_follower_kernel(*args, k0, min(k0 + chunk, K), *run, q_dot_leader)
+    return run
