@@ -8,7 +8,10 @@ from stereotrack.cli.main import main
 
 FIELDS = ["step_us", "reference_step_us", "pink_step_us", "mink_step_us",
           "speedup_vs_reference", "speedup_vs_pink", "speedup_vs_mink", "sim_cycles_per_s",
-          "batch_cycles_per_s", "help_startup_s"]
+          "batch_cycles_per_s", "help_startup_s", "safe_step_us", "switched_step_us",
+          "reference_safe_step_us", "reference_switched_step_us", "mink_safe_step_us",
+          "mink_safe_step_p99_us", "speedup_safe_vs_mink", "speedup_safe_vs_reference",
+          "safe_pairs", "mink_safe_pairs"]
 
 
 def test_bench_json_has_exactly_the_fields(capsys):
@@ -22,12 +25,20 @@ def test_bench_json_has_exactly_the_fields(capsys):
         assert result[key] > 0, key
     for peer in ("pink", "mink"):  # null exactly when the peer is not installed
         assert (result[f"{peer}_step_us"] is None) == (result[f"speedup_vs_{peer}"] is None)
+    assert set(result["safe_step_us"]) == {"median", "p99", "p999"}
+    assert set(result["switched_step_us"]) == {"median", "p99"}
+    assert 0 < result["safe_step_us"]["median"] <= result["safe_step_us"]["p99"]
+    assert result["speedup_safe_vs_reference"] > 0
+    assert result["safe_pairs"] == 146
+    assert (result["mink_safe_step_us"] is None) == (result["speedup_safe_vs_mink"] is None)
+    assert (result["mink_safe_step_us"] is None) == (result["mink_step_us"] is None)
 
 
 def test_bench_prints_a_table(capsys):
     assert main(["bench", "--calls", "20"]) == 0
     out = capsys.readouterr().out
-    for word in ("fast", "reference", "pink", "mink", "speed-up", "simulator", "batch", "--help"):
+    for word in ("fast", "reference", "pink", "mink", "speed-up", "simulator", "batch", "--help",
+                 "collision-avoiding cycle", "switched (compiled)", "mink (collision)"):
         assert word in out
 
 

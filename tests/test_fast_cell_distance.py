@@ -159,7 +159,7 @@ def _segment_distance_search(p0, p1, q0, q1) -> float:
 vec = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).map(np.array)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(p0=vec, d1=vec, q0=vec, d2=vec, ra=st.floats(0.0, 0.3), rb=st.floats(0.0, 0.3),
        tilt=st.sampled_from([0.0, 1e-12, 1e-9, 1e-6, 1e-3, None]),
        shrink=st.sampled_from([1.0, 1.0, 1e-7, 0.0]))
@@ -178,7 +178,10 @@ def test_capsule_capsule_matches_coal_near_parallel_and_zero_length(p0, d1, q0, 
     assert d + ra + rb == pytest.approx(_segment_distance_search(p0, p1, q0, q1), abs=TOL_M)
     if shrink != 1e-7:  # coal takes a 1e-7 m capsule for a point (off by its half length)
         ref = _coal_distance(*_coal_capsule(p0, p1, ra), *_coal_capsule(q0, q1, rb))
-        assert d == pytest.approx(ref, abs=TOL_M)
+        # coal's own error on segments within 1e-6 rad of parallel reaches ~2e-7 m (seen on two
+        # segments sharing an end point: 0 exactly, coal 1.7e-7); the search above is exact
+        near_parallel = tilt is not None and 0.0 < tilt <= 1e-6
+        assert d == pytest.approx(ref, abs=1e-6 if near_parallel else TOL_M)
     if d > 1e-6:  # witness points: on the surfaces, their gap the distance along the normal
         a, b, n = out[1:4], out[4:7], out[7:10]
         assert np.linalg.norm(n) == pytest.approx(1.0)

@@ -13,7 +13,11 @@ timing, as a real-time loop would run:
 * pink: ``solve_ik`` (FrameTask + PostureTask, daqp); mink: ``solve_ik`` (LookAtTask +
   PostureTask + limits, daqp), both null when not installed (``pip install '.[bench]'``);
 * the simulator's closed loop (``run_follower_fast``) and the batch (``run_batch``) in cycles
-  per second, best of three; ``stereotrack --help``'s start-up in a subprocess, median of five.
+  per second, best of three; ``stereotrack --help``'s start-up in a subprocess, median of five;
+* the collision-avoiding cycle over a crossing run's states (:mod:`stereotrack.collision.
+  safe_bench`): the compiled SafePointingController (every cycle, and the priority-switched
+  ones), its reference path, and mink's CollisionAvoidanceLimit cycle on the same capsules
+  (null without the bench extra).
 """
 
 from __future__ import annotations
@@ -215,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         gc.enable()
     stats = {name: _percentiles_us(s) for name, s in samples.items()}
     sim, batch = _throughput(robot, fast, rng, args.calls)
+    safe = _safe_bench(args.calls)
     median = {name: (s["median"] if s else None) for name, s in stats.items()}
     fast_us = median["fast"]
     result = {
@@ -228,6 +233,7 @@ def run(args: argparse.Namespace) -> int:
         "sim_cycles_per_s": sim,
         "batch_cycles_per_s": batch,
         "help_startup_s": _help_startup_s(),
+        **safe,
     }
     if args.json:
         print(json.dumps(result))
@@ -264,3 +270,47 @@ def _print_table(
     print(f"batch: {result['batch_cycles_per_s']:,.0f} cycles/s "
           f"({numba.get_num_threads()} threads)")
     print(f"stereotrack --help: {result['help_startup_s']:.3f} s")
+    _print_safe(result, fmt)
+
+
+def _safe_bench(calls: int) -> dict[str, Any]:
+    from stereotrack.collision.safe_bench import percentiles_us, safe_cycle_bench
+
+    b = safe_cycle_bench(safe_calls=max(calls // 5, 200), reference_calls=max(calls // 100, 20),
+                         mink_calls=max(calls // 100, 20))
+    safe = percentiles_us(b.safe_ns)
+    mink = percentiles_us(b.mink_ns)
+    return {
+        "safe_step_us": safe,
+        "switched_step_us": percentiles_us(b.switched_ns, p999=False),
+        "reference_safe_step_us": percentiles_us(b.reference_ns),
+        "reference_switched_step_us": percentiles_us(b.reference_switched_ns, p999=False),
+        "mink_safe_step_us": None if mink is None else mink["median"],
+        "mink_safe_step_p99_us": None if mink is None else mink["p99"],
+        "speedup_safe_vs_mink": _ratio(None if mink is None else mink["median"],
+                                       None if safe is None else safe["median"]),
+        "speedup_safe_vs_reference": _ratio(percentiles_us(b.reference_ns)["median"],
+                                            None if safe is None else safe["median"]),
+        "safe_pairs": b.n_pairs,
+        "mink_safe_pairs": b.mink_pairs,
+    }
+
+
+def _print_safe(result: dict[str, Any], fmt: Callable[..., str]) -> None:
+    print(f"collision-avoiding cycle, crossing run, {result['safe_pairs']} pairs "
+          f"(mink: {result['mink_safe_pairs']})")
+    print(f"{'candidate':<22}{'median':>10}{'p99':>10}{'p99.9':>10}  [us]")
+    rows = (("safe (compiled)", result["safe_step_us"]),
+            ("switched (compiled)", result["switched_step_us"]),
+            ("safe (reference)", result["reference_safe_step_us"]),
+            ("switched (reference)", result["reference_switched_step_us"]))
+    for name, s in rows:
+        if s is None:
+            print(f"{name:<22}{'null':>10}")
+            continue
+        print(f"{name:<22}{s['median']:>10.2f}{s['p99']:>10.2f}"
+              f"{s.get('p999', float('nan')):>10.2f}")
+    print(f"{'mink (collision)':<22}{fmt(result['mink_safe_step_us']):>10}"
+          f"{fmt(result['mink_safe_step_p99_us']):>10}")
+    print(f"safe cycle speed-up vs mink {fmt(result['speedup_safe_vs_mink'], 'x')}, "
+          f"vs its reference path {fmt(result['speedup_safe_vs_reference'], 'x')}")

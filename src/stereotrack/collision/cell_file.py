@@ -1,7 +1,8 @@
 """The cell description file: the static collision objects of a robot cell (TOML).
 
 Coordinates are in the world (cell) frame, the follower's base frame with z up; lengths in
-metres, angles in degrees. A file has five kinds of objects, all optional:
+metres, angles in degrees. A file has five kinds of objects and the pair exclusions, all
+optional:
 
 .. code-block:: toml
 
@@ -26,6 +27,11 @@ metres, angles in degrees. A file has five kinds of objects, all optional:
     size_m = [0.8, 0.8, 0.8]
     center_m = [2.0, -1.6, 0.4]
 
+    [[pair_exclusions]]                   # collision pairs not checked, with the reason (written
+    a = "follower/link_1"                 # by stereotrack.collision.coverage: pairs the joint
+    b = "follower/link_3"                 # ranges keep apart, found once and cached here)
+    reason = "kept apart by the joint ranges"
+
     [[leader_mount]]                      # boxes that travel with the leader's base (a gantry
     name = "gantry_bridge"                # bridge or carriage), given in the LEADER'S BASE
     size_m = [0.4, 4.7, 0.3]              # frame, same keys as a gantry box; placed by the
@@ -49,7 +55,8 @@ import numpy as np
 
 from stereotrack.errors import InvalidInputError
 
-__all__ = ["CellBox", "CellDescription", "CellWall", "default_cell", "load_cell", "parse_cell"]
+__all__ = ["CellBox", "CellDescription", "CellWall", "PairExclusion", "default_cell", "load_cell",
+           "parse_cell"]
 
 DEFAULT_CELL_FILE = "paper_lab.toml"
 
@@ -85,6 +92,14 @@ class CellBox(NamedTuple):
         return Rz @ Ry @ Rx
 
 
+class PairExclusion(NamedTuple):
+    """A collision pair (geometry names, e.g. "follower/link_1") left out, and why."""
+
+    a: str
+    b: str
+    reason: str
+
+
 class CellDescription(NamedTuple):
     name: str
     floor_z_m: float | None
@@ -94,6 +109,8 @@ class CellDescription(NamedTuple):
     """Gantry boxes first, then the other boxes (world frame)."""
     leader_mount: tuple[CellBox, ...] = ()
     """Boxes in the leader's base frame (they move with it)."""
+    pair_exclusions: tuple[PairExclusion, ...] = ()
+    """Pairs not checked (:mod:`stereotrack.collision.coverage`)."""
 
     @property
     def object_names(self) -> list[str]:
@@ -152,10 +169,19 @@ def _wall(where: str, table: dict) -> CellWall:
                     (float(unit[0]), float(unit[1]), float(unit[2])))
 
 
+def _exclusion(where: str, table: dict) -> PairExclusion:
+    _check_keys(where, table, {"a", "b", "reason"}, set())
+    for key in ("a", "b", "reason"):
+        if not isinstance(table[key], str) or not table[key].strip():
+            raise InvalidInputError(f"{where}.{key}", "a non-empty string", repr(table[key]))
+    return PairExclusion(table["a"], table["b"], table["reason"])
+
+
 def parse_cell(data: dict, source: str = "cell") -> CellDescription:
     """A cell description from the parsed TOML tables (see the module docstring)."""
     _check_keys(source, data, set(),
-                {"name", "description", "floor", "walls", "gantry", "boxes", "leader_mount"})
+                {"name", "description", "floor", "walls", "gantry", "boxes", "leader_mount",
+                 "pair_exclusions"})
     floor_z = None
     if "floor" in data:
         _check_keys(f"{source}: floor", data["floor"], {"z_m"}, set())
@@ -165,7 +191,7 @@ def parse_cell(data: dict, source: str = "cell") -> CellDescription:
             raise InvalidInputError(f"{source}: floor.z_m", "a finite number", repr(floor_z))
         floor_z = float(floor_z)
     lists = {}
-    for key in ("walls", "gantry", "boxes", "leader_mount"):
+    for key in ("walls", "gantry", "boxes", "leader_mount", "pair_exclusions"):
         items = data.get(key, [])
         if not isinstance(items, list):
             raise InvalidInputError(f"{source}: {key}", "an array of tables ([[...]])",
@@ -178,7 +204,10 @@ def parse_cell(data: dict, source: str = "cell") -> CellDescription:
     )
     mount = tuple(_box(f"{source}: leader_mount[{i}]", t, "leader_mount")
                   for i, t in enumerate(lists["leader_mount"]))
-    cell = CellDescription(str(data.get("name", source)), floor_z, walls, boxes, mount)
+    exclusions = tuple(_exclusion(f"{source}: pair_exclusions[{i}]", t)
+                       for i, t in enumerate(lists["pair_exclusions"]))
+    cell = CellDescription(str(data.get("name", source)), floor_z, walls, boxes, mount,
+                           exclusions)
     names = cell.object_names
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:

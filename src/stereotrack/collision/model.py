@@ -43,18 +43,28 @@ from stereotrack.robot import Robot
 
 __all__ = [
     "DEFAULT_EXCLUDED_PAIRS",
+    "AVOIDANCE_GROUPS",
     "KUKA_START_POSE_DEG",
+    "PAIR_GROUPS",
     "CollisionModel",
     "GeometryInfo",
+    "capsule_placement",
     "cell_shapes",
 ]
 
 KUKA_START_POSE_DEG = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
 """KUKA's KRL start pose, the leader's default rest pose."""
 
+PAIR_GROUPS = ("follower-leader", "follower-cell", "leader-cell", "follower-self", "leader-self")
+"""The kinds of collision pairs: between the robots, each robot against the cell, each against
+itself. The avoidance checks the first two (:data:`AVOIDANCE_GROUPS`); the coverage model of
+:mod:`stereotrack.collision.coverage` all of them."""
+AVOIDANCE_GROUPS = ("follower-leader", "follower-cell")
+
 DEFAULT_EXCLUDED_PAIRS: tuple[tuple[str, str], ...] = (
     ("follower/base_link", "cell/*"),
     ("follower/link_1", "cell/floor"),
+    ("leader/base_link", "cell/*"),
 )
 """(follower geometry, obstacle) name patterns (fnmatch) left out of the pairs."""
 
@@ -72,7 +82,7 @@ def _se3(T: np.ndarray) -> pin.SE3:
     return pin.SE3(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
 
-def _capsule_placement(c: LinkCapsule) -> tuple[pin.SE3, float]:
+def capsule_placement(c: LinkCapsule) -> tuple[pin.SE3, float]:
     """Pose of a coal capsule (axis z, centred) on the segment p0-p1, and the segment length."""
     p0, p1 = np.asarray(c.p0_m, dtype=float), np.asarray(c.p1_m, dtype=float)
     axis = p1 - p0
@@ -115,7 +125,10 @@ class CollisionModel:
         follower_capsules, leader_capsules: the robots' geometry (default: the fitted KR 16-2
             capsules; the follower also gets ``camera_capsule``).
         camera_capsule: the follower's camera body (None: no camera geometry).
-        excluded_pairs: (follower geometry, obstacle) name patterns not checked.
+        excluded_pairs: (first geometry, second geometry) name patterns not checked.
+        pair_groups: which kinds of pairs (:data:`PAIR_GROUPS`) to check; default the
+            avoidance's, follower against leader and cell. Self pairs leave out the pairs of
+            one link or of adjacent links (a joint between them).
         q_leader_rest_rad: the leader's joints when none are given (default: KUKA's start
             pose A1..A6 = 0, -90, 90, 0, 90, 0 degrees).
     """
@@ -131,6 +144,7 @@ class CollisionModel:
         camera_capsule: LinkCapsule | None = STEREO_CAMERA_CAPSULE,
         excluded_pairs: Sequence[tuple[str, str]] = DEFAULT_EXCLUDED_PAIRS,
         q_leader_rest_rad: Sequence[float] | np.ndarray | None = None,
+        pair_groups: Sequence[str] = AVOIDANCE_GROUPS,
     ) -> None:
         self.model = pin.Model()
         self.model.name = "cell"
@@ -145,6 +159,10 @@ class CollisionModel:
         if cell is not None:
             self._add_cell(cell, None if leader is None else leader.T_world_base)
         self.cell = cell
+        unknown = set(pair_groups) - set(PAIR_GROUPS)
+        if unknown:
+            raise UnknownNameError("pair group", sorted(unknown)[0], list(PAIR_GROUPS))
+        self.pair_groups = tuple(g for g in PAIR_GROUPS if g in pair_groups)
         self._add_pairs(excluded_pairs)
         self.data = self.model.createData()
         self.geometry_data = pin.GeometryData(self.geometry_model)
@@ -187,7 +205,7 @@ class CollisionModel:
                 raise InvalidInputError(f"{owner} capsules", "unique labels", f"{c.label} twice")
             seen.add(c.label)
             frame = rm.frames[rm.getFrameId(c.link)]
-            local, length = _capsule_placement(c)
+            local, length = capsule_placement(c)
             placement = frame.placement * local
             if frame.parentJoint == 0:
                 placement = base * placement
@@ -198,20 +216,53 @@ class CollisionModel:
         for name, placement, shape in cell_shapes(cell, T_world_leader):
             self._add_geometry(f"cell/{name}", "cell", 0, placement, shape)
 
+    def _adjacent(self, a: int, b: int) -> bool:
+        """One link, or two links with a joint between them (parent and child)."""
+        ja, jb = self.geometries[a].joint, self.geometries[b].joint
+        parents = self.model.parents
+        return ja == jb or parents[ja] == jb or parents[jb] == ja
+
+    def _group_pairs(self, group: str) -> list[tuple[int, int]]:
+        owners = [g.owner for g in self.geometries]
+        idx = {o: [i for i, w in enumerate(owners) if w == o] for o in ("follower", "leader",
+                                                                        "cell")}
+        if group == "follower-leader":
+            return [(a, b) for a in idx["follower"] for b in idx["leader"]]
+        if group == "follower-cell":
+            return [(a, b) for a in idx["follower"] for b in idx["cell"]]
+        if group == "leader-cell":
+            return [(a, b) for a in idx["leader"] for b in idx["cell"]]
+        own = idx[group.split("-")[0]]
+        return [(a, b) for i, a in enumerate(own) for b in own[i + 1:]
+                if not self._adjacent(a, b)]
+
     def _add_pairs(self, excluded: Sequence[tuple[str, str]]) -> None:
-        follower = [i for i, g in enumerate(self.geometries) if g.owner == "follower"]
-        others = [i for i, g in enumerate(self.geometries) if g.owner != "follower"]
         pairs = []
-        for a in follower:
-            for b in others:
+        groups = []
+        for group in self.pair_groups:
+            if group == "follower-cell" and "follower-leader" in self.pair_groups:
+                continue  # taken with follower-leader, in the geometry order
+            if group == "follower-leader":
+                follower = [i for i, g in enumerate(self.geometries) if g.owner == "follower"]
+                others = [i for i, g in enumerate(self.geometries) if g.owner != "follower"
+                          and (g.owner != "cell" or "follower-cell" in self.pair_groups)]
+                candidates = [(a, b) for a in follower for b in others]
+            else:
+                candidates = self._group_pairs(group)
+            for a, b in candidates:
                 na, nb = self.geometries[a].name, self.geometries[b].name
                 if any(fnmatch.fnmatchcase(na, pa) and fnmatch.fnmatchcase(nb, pb)
                        for pa, pb in excluded):
                     continue
                 self.geometry_model.addCollisionPair(pin.CollisionPair(a, b))
                 pairs.append((a, b))
+                owner_b = self.geometries[b].owner
+                groups.append(group if group != "follower-leader" or owner_b == "leader"
+                              else "follower-cell")
         self.pair_geometries = np.array(pairs, dtype=int).reshape(-1, 2)
-        """(P, 2): follower geometry, obstacle geometry of each pair."""
+        """(P, 2): first geometry (the follower's, or the leader's against the cell), second."""
+        self.pair_group_names = tuple(groups)
+        """The group (:data:`PAIR_GROUPS`) of each pair."""
         self.pair_names = [(self.geometries[a].name, self.geometries[b].name) for a, b in pairs]
         self.pair_joints = np.array(
             [(self.geometries[a].joint, self.geometries[b].joint) for a, b in pairs],

@@ -49,6 +49,8 @@ class CrossingRun(NamedTuple):
     max_error_deg_after_settle: float | None
     final_error_deg: float
     wall_time_s: float
+    result: object = None
+    """The simulator's SimResult."""
 
 
 class CrossingComparison(NamedTuple):
@@ -56,6 +58,10 @@ class CrossingComparison(NamedTuple):
     off: CrossingRun
     settings: AvoidanceSettings
     figure: Path | None
+    peers: tuple = ()
+    """(the safe controller's PeerRow, mink's or None): :func:`report_peers.mink_crossing`."""
+    coverage: tuple = ()
+    """(run, group, pairs, smallest distance, pair) rows: :func:`report_peers.coverage_rows`."""
 
     @property
     def meets_targets(self) -> bool:
@@ -104,7 +110,7 @@ def _run(avoid: bool, leader_speed_m_s: float) -> CrossingRun:
                        np.degrees(result.angle_error_rad), switched,
                        float(summary.min_clearance_m), closest.pair,
                        summary.max_error_deg_after_settle, summary.final_error_deg,
-                       summary.wall_time_s)
+                       summary.wall_time_s, result)
 
 
 def plot_crossing(on: CrossingRun, off: CrossingRun, settings: AvoidanceSettings,
@@ -150,13 +156,20 @@ def plot_crossing(on: CrossingRun, off: CrossingRun, settings: AvoidanceSettings
 def crossing_comparison(out_dir: Path | None = None,
                         leader_speed_m_s: float = 0.5) -> CrossingComparison:
     """Both runs, and the figure ``crossing_avoidance.png`` in ``out_dir`` (None: no figure)."""
+    from stereotrack.collision.report_peers import coverage_rows, mink_crossing
+    from stereotrack.sim import SimConfig, simulate
+
     on = _run(True, leader_speed_m_s)
     off = _run(False, leader_speed_m_s)
     settings = AvoidanceSettings()
     figure = None
     if out_dir is not None:
         figure = plot_crossing(on, off, settings, Path(out_dir) / "crossing_avoidance.png")
-    return CrossingComparison(on, off, settings, figure)
+    runs = [("crossing, avoidance on", on.result), ("crossing, avoidance off", off.result),
+            ("tracking", simulate(SimConfig(scenario="tracking"))),
+            ("approach", simulate(SimConfig(scenario="approach")))]
+    return CrossingComparison(on, off, settings, figure, mink_crossing(on.result),
+                              tuple(coverage_rows(runs)))
 
 
 def section(out_dir: Path, size: str = "full"):  # noqa: ANN201
@@ -174,6 +187,7 @@ def section(out_dir: Path, size: str = "full"):  # noqa: ANN201
     measured += (f"\n\nSettings: influence {s.influence_m} m, safety distance {s.safety_m} m, "
                  f"damper speed {s.damper_speed_m_s} m/s, null-space repulsion "
                  f"{s.repulsion_speed_m_s} m/s; scenario `crossing` (leader at 0.5 m/s peak).")
+    measured += _peers_text(c)
     return Section(
         title="9. Collision avoidance in a shared cell (crossing)",
         claim="Null-space collision avoidance with joint-range weighting (the paper's closing "
@@ -194,5 +208,50 @@ def section(out_dir: Path, size: str = "full"):  # noqa: ANN201
         numbers={"min_clearance_on_m": c.on.min_clearance_m,
                  "min_clearance_off_m": c.off.min_clearance_m,
                  "max_error_on_deg": c.on.max_error_deg_after_settle,
-                 "switched_cycles": int(c.on.switched.sum())},
+                 "switched_cycles": int(c.on.switched.sum()),
+                 **_peer_numbers(c)},
     )
+
+
+def _peers_text(c: CrossingComparison) -> str:
+    from stereotrack.report.section import markdown_table
+
+    ours, mink = c.peers
+    rows = [(r.name, r.min_clearance_m, " / ".join(r.closest_pair), r.max_error_deg_after_settle,
+             r.cycle_median_us, r.cycle_p99_us) for r in (ours, mink) if r is not None]
+    text = ("\n\nSide by side with mink on the same capsules and pairs (its "
+            "CollisionAvoidanceLimit, minimum distance d_s, detection distance d_inf, LookAtTask, "
+            "PostureTask, configuration and velocity limits; the leader as mocap bodies, which "
+            "mink treats as still), the crossing scenario:\n\n")
+    text += markdown_table(["controller", "min clearance [m]", "closest pair",
+                            "max error after settling [deg]", "cycle median [us]",
+                            "cycle p99 [us]"], rows)
+    if mink is None:
+        text += "\n\nmink: not installed (`pip install '.[bench]'`): its row is missing."
+    text += ("\n\nFull coverage (stereotrack.collision.coverage: the leader against the cell "
+             "and each robot against itself, adjacent links and the pairs the joint ranges keep "
+             "apart left out, as the cell file records): the smallest distance of each pair "
+             "group over the runs. The avoidance checks follower-leader and follower-cell; the "
+             "other groups are monitored.\n\n")
+    text += markdown_table(["run", "pair group", "pairs", "smallest distance [m]", "pair"],
+                           list(c.coverage))
+    overlaps = [f"{run} ({pair}, {d:.3f} m)" for run, group, _, d, pair in c.coverage
+                if d < 0.0 and group not in ("follower-leader", "follower-cell")]
+    if overlaps:
+        text += ("\n\nOverlapping monitored pairs (the avoidance does not check them): "
+                 + "; ".join(overlaps) + ".")
+    return text
+
+
+def _peer_numbers(c: CrossingComparison) -> dict[str, object]:
+    ours, mink = c.peers
+    out: dict[str, object] = {"safe_cycle_median_us": ours.cycle_median_us,
+                              "mink_min_clearance_m": None, "mink_cycle_median_us": None}
+    if mink is not None:
+        out["mink_min_clearance_m"] = mink.min_clearance_m
+        out["mink_cycle_median_us"] = mink.cycle_median_us
+        out["mink_max_error_deg"] = mink.max_error_deg_after_settle
+    for _label, group, _, d, _ in c.coverage:
+        key = f"min_{group.replace('-', '_')}_m"
+        out[key] = min(d, out.get(key, float("inf")))
+    return out

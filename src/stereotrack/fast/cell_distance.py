@@ -47,6 +47,7 @@ from stereotrack.fast.workspace import borrowed
 __all__ = [
     "cell_distances_into",
     "clearance_batch",
+    "pair_extremes_batch",
     "pair_rate_into",
     "tree_frames_into",
 ]
@@ -265,3 +266,17 @@ def clearance_batch(joints, geoms, pairs, Q, frames, ends, out, scratch, clearan
                                 -math.inf)
         closest[k] = i
         clearance[k] = out[i, 0] if i >= 0 else math.inf
+
+
+@kernel
+def pair_extremes_batch(joints, geoms, pairs, Q, frames, ends, out, scratch, lowest, highest):
+    """lowest[i], highest[i] = min and max over the rows of Q of pair i's distance (exact)."""
+    for i in range(pairs.shape[0]):
+        lowest[i] = math.inf
+        highest[i] = -math.inf
+    for k in range(Q.shape[0]):
+        cell_distances_into(joints, geoms, pairs, Q[k], frames, ends, out, scratch, math.inf)
+        for i in range(pairs.shape[0]):
+            d = out[i, 0]
+            lowest[i] = min(lowest[i], d)
+            highest[i] = max(highest[i], d)

@@ -20,12 +20,13 @@ from stereotrack.errors import InvalidInputError
 from stereotrack.fast.cell_distance import (
     cell_distances_into,
     clearance_batch,
+    pair_extremes_batch,
     pair_rate_into,
 )
 from stereotrack.fast.collision_layout import CollisionArrays, pack_collision
 from stereotrack.fast.compile_cache import warm
 
-__all__ = ["FastCellDistances", "fast_clearance", "fast_clearance_m"]
+__all__ = ["FastCellDistances", "fast_clearance", "fast_clearance_m", "pair_extremes"]
 
 
 class FastCellDistances:
@@ -113,3 +114,20 @@ def fast_clearance_m(model: CollisionModel, q_follower_rad: np.ndarray,
 
     return fast_clearance(FastCellDistances(model), joint_rows(model, q_follower_rad,
                                                                q_leader_rad))[0]
+
+
+def pair_extremes(distances: FastCellDistances, q_rad: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(lowest (P,), highest (P,)) distance of every pair over the rows of q (K, all joints)."""
+    a = distances.arrays
+    Q = np.ascontiguousarray(q_rad, dtype=np.float64)
+    if Q.ndim != 2 or Q.shape[1] != a.joints.shape[0]:
+        raise InvalidInputError("q_rad", f"(K, {a.joints.shape[0]})", f"{Q.shape}")
+    P = a.pairs.shape[0]
+    lowest, highest = np.empty(P), np.empty(P)
+    args = (a.joints, a.geoms, a.pairs)
+    scratch = (distances.frames, distances.ends, distances.out, distances.scratch)
+    warm(pair_extremes_batch, (*args, Q[:0], *scratch, lowest, highest),
+         "compiled pair extremes")
+    pair_extremes_batch(*args, Q, *scratch, lowest, highest)
+    return lowest, highest
