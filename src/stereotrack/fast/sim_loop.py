@@ -3,6 +3,10 @@
 * :func:`angle_errors_fast`: theta_k = angle(e3(q_k), p_k - x(q_k)) = atan2(|e3 x z|, e3 . z),
   z = p_k - x(q_k), for every row (nan where |z| < 1e-9 m), as
   :func:`stereotrack.sim.simulator.angle_errors_rad` (the reference, a Python loop).
+* :func:`run_follower_with_angles_fast`: the compiled follower loop
+  (:func:`stereotrack.fast.follower.run_follower_fast`, the same cycle) that also takes the
+  angle error theta_k against the true target from the camera pose the cycle computes anyway
+  (the last sample's from one more forward kinematics).
 * :func:`run_safe_follower_fast`: the follower's closed loop with a compiled
   :class:`~stereotrack.collision.SafePointingController` (the update of
   :func:`stereotrack.sim.follower.run_follower`), the leader's joints q_leader[k] each cycle
@@ -23,6 +27,8 @@ import numpy as np
 from stereotrack.controller import PointingController
 from stereotrack.fast.compile_cache import warm
 from stereotrack.fast.controller import FastPointingController
+from stereotrack.fast.cycle import control_cycle
+from stereotrack.fast.follower import FastFollowerRun
 from stereotrack.fast.jit import kernel
 from stereotrack.fast.kinematics import camera_state_into
 from stereotrack.fast.layout import (
@@ -38,7 +44,8 @@ from stereotrack.fast.workspace import OUT_ERROR, OUT_M, borrowed, views, work_s
 from stereotrack.robot import Robot
 from stereotrack.tasks import make_task
 
-__all__ = ["SafeFollowerRun", "angle_errors_fast", "run_safe_follower_fast"]
+__all__ = ["SafeFollowerRun", "angle_errors_fast", "run_follower_with_angles_fast",
+           "run_safe_follower_fast"]
 
 
 class SafeFollowerRun(NamedTuple):
@@ -57,6 +64,22 @@ class SafeFollowerRun(NamedTuple):
 
 
 @kernel
+def _angle_at(x, R, p):
+    """theta of the camera (x, R) to p (module docstring); nan within 1e-9 m."""
+    z0 = p[0] - x[0]
+    z1 = p[1] - x[1]
+    z2 = p[2] - x[2]
+    d = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    e0, e1, e2 = R[0, 2], R[1, 2], R[2, 2]
+    c = e0 * z0 + e1 * z1 + e2 * z2
+    s0 = e1 * z2 - e2 * z1
+    s1 = e2 * z0 - e0 * z2
+    s2 = e0 * z1 - e1 * z0
+    s = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    return math.atan2(s, c) if d >= 1e-9 else math.nan
+
+
+@kernel
 def _angle_errors_kernel(params, work, Q, P, out):
     n = Q.shape[1]
     work = borrowed(work)
@@ -64,17 +87,68 @@ def _angle_errors_kernel(params, work, Q, P, out):
      Jd, J0, Js, V, sig, tmp, tmp2) = views(work, n)
     for k in range(Q.shape[0]):
         camera_state_into(params, Q[k], x, R, J, Rj, pj, aj)
-        z0 = P[k, 0] - x[0]
-        z1 = P[k, 1] - x[1]
-        z2 = P[k, 2] - x[2]
-        d = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
-        e0, e1, e2 = R[0, 2], R[1, 2], R[2, 2]
-        c = e0 * z0 + e1 * z1 + e2 * z2
-        s0 = e1 * z2 - e2 * z1
-        s1 = e2 * z0 - e0 * z2
-        s2 = e0 * z1 - e1 * z0
-        s = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-        out[k] = math.atan2(s, c) if d >= 1e-9 else math.nan
+        out[k] = _angle_at(x, R, P[k])
+
+
+@kernel
+def _follower_angles_kernel(params, work, P, P_dot, has_p_dot, P_true, k0, k1, Q, Qd, E, S, A):
+    """follower_kernel's cycles k0 .. k1 - 1, A[k] = theta_k against P_true[k]."""
+    n = Q.shape[1]
+    T = params[S_PERIOD]
+    w = borrowed(work)
+    x = w[1, :3]
+    R = w[2:5, :3]
+    for k in range(k0, k1):
+        q = Q[k]
+        q_dot = Qd[k]
+        status = control_cycle(params, work, q, P[k], P_dot[k] if has_p_dot else P_dot[0], q_dot)
+        A[k] = _angle_at(x, R, P_true[k])
+        for j in range(n):
+            v_max = params[V0 + VEC_ROBOT_SPEED * n + j]
+            v = min(max(q_dot[j], -v_max), v_max)
+            q_dot[j] = v
+            Q[k + 1, j] = min(max(q[j] + v * T, params[V0 + VEC_ROBOT_LOWER * n + j]),
+                              params[V0 + VEC_ROBOT_UPPER * n + j])
+        m = int(work[0, OUT_M])
+        for i in range(E.shape[1]):
+            E[k, i] = work[0, OUT_ERROR + i] if i < m else 0.0
+        S[k] = status
+
+
+def run_follower_with_angles_fast(
+    controller: PointingController, q0_rad: np.ndarray, p_world_m: np.ndarray,
+    p_dot_world_m_s: np.ndarray | None, p_true_world_m: np.ndarray,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[FastFollowerRun, np.ndarray] | None:
+    """(the loop's run, theta (K+1,) against p_true (K+1, 3)); None where the controller's
+    settings are not compiled (the caller runs the reference)."""
+    fast = FastPointingController.from_reference(controller)
+    if fast.params is None:
+        return None
+    robot = controller.robot
+    q0 = robot.check_joints(q0_rad, "q0_rad")
+    P = np.ascontiguousarray(p_world_m, dtype=np.float64)
+    K, n = P.shape[0], robot.n_joints
+    has_p_dot = p_dot_world_m_s is not None
+    P_dot = (np.ascontiguousarray(p_dot_world_m_s, dtype=np.float64) if has_p_dot
+             else np.zeros((1, 3)))
+    P_true = np.ascontiguousarray(p_true_world_m, dtype=np.float64)
+    run = FastFollowerRun(np.empty((K + 1, n)), np.empty((K, n)),
+                          np.zeros((K, controller.task.dim)), np.zeros(K, dtype=np.int8),
+                          np.empty(K))
+    run.q_rad[0] = q0
+    theta = np.empty(K + 1)
+    args = (fast.params, fast.work, P, P_dot, has_p_dot, P_true)
+    warm(_follower_angles_kernel, (*args, 0, 0, *run[:4], theta), "compiled follower loop")
+    chunk = max(K // 20, 1) if progress is not None else max(K, 1)
+    for k0 in range(0, K, chunk):
+        if progress is not None:
+            progress(k0, K)
+        _follower_angles_kernel(*args, k0, min(k0 + chunk, K), *run[:4], theta)
+    work = np.zeros(work_shape(n))
+    _angle_errors_kernel(fast.params, work, run.q_rad[K:], P_true[K:], theta[K:])
+    run.angle_error_rad[:] = np.nan  # against the controller's target: not computed here
+    return run, theta
 
 
 def angle_errors_fast(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.ndarray:

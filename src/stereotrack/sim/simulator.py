@@ -308,7 +308,7 @@ def simulate(
             controller, collision,
             leader_source=None if leader_rows is None else leader_rows.__next__)
     p_dot_ctrl = None if v_ctrl is None else v_ctrl[:K]
-    clearance = None
+    clearance = theta = None
     if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
         from stereotrack.fast.sim_loop import run_safe_follower_fast
 
@@ -322,10 +322,17 @@ def simulate(
         run = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
     else:  # the compiled loop: the same cycle as run_follower (tested to 1e-9), ~50x faster
         from stereotrack.fast.follower import run_follower_fast
+        from stereotrack.fast.sim_loop import run_follower_with_angles_fast
 
-        fast = run_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+        both = run_follower_with_angles_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, p_true,
+                                             progress)
+        if both is None:
+            fast = run_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+        else:
+            fast, theta = both
         run = FollowerRun(fast.q_rad, fast.q_dot_rad_s, fast.error, fast.status)
-    theta = _angle_errors(follower, run.q_rad, p_true)
+    if theta is None:
+        theta = _angle_errors(follower, run.q_rad, p_true)
     if collision is not None and clearance is None:
         # every cycle where clearance is the point (avoidance on, the crossing scenario);
         # elsewhere every ~20 ms, the rows between left nan
