@@ -11,7 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stereotrack.collision import CellDistances, cell_collision_model, clearance_m
-from stereotrack.fast.distances import FastCellDistances, fast_clearance_m
+from stereotrack.fast.distances import (
+    PARALLEL_FROM_ROWS,
+    FastCellDistances,
+    fast_clearance,
+    fast_clearance_m,
+)
 from stereotrack.fast.segment_distance import capsule_box_into, capsule_capsule_into
 from stereotrack.sim import paper_cell
 from stereotrack.sim.scenarios import CROSSING_LEADER_BASE_M
@@ -109,12 +114,17 @@ def test_cutoff_keeps_every_near_pair_and_the_minimum_exact(cell_model):
 
 
 def test_batched_clearance_equals_the_reference(cell_model):
-    model, _, _, lo, hi = cell_model
+    model, _, fast, lo, hi = cell_model
     rng = np.random.default_rng(5)
     Q = rng.uniform(lo, hi, size=(50, lo.size))
     nf = model.n_follower
     np.testing.assert_allclose(fast_clearance_m(model, Q[:, :nf], Q[:, nf:]),
                                clearance_m(model, Q[:, :nf], Q[:, nf:]), atol=TOL_M)
+    many = rng.uniform(lo, hi, size=(PARALLEL_FROM_ROWS + 7, lo.size))  # over the threads
+    d, closest = fast_clearance(fast, many)
+    serial = [fast_clearance(fast, many[i:i + 500]) for i in range(0, many.shape[0], 500)]
+    np.testing.assert_array_equal(d, np.concatenate([s[0] for s in serial]))
+    np.testing.assert_array_equal(closest, np.concatenate([s[1] for s in serial]))
 
 
 # -- single shapes against coal, near-degenerate segments included ------------------------------

@@ -25,6 +25,9 @@ from __future__ import annotations
 
 import math
 
+import numba
+import numpy as np
+
 from stereotrack.fast.collision_layout import (
     CAPSULE,
     G_A,
@@ -36,7 +39,7 @@ from stereotrack.fast.collision_layout import (
     G_RADIUS,
     HALFSPACE,
 )
-from stereotrack.fast.jit import inline_kernel, kernel
+from stereotrack.fast.jit import inline_kernel, kernel, parallel_kernel
 from stereotrack.fast.segment_distance import (
     capsule_box_into,
     capsule_capsule_into,
@@ -47,6 +50,7 @@ from stereotrack.fast.workspace import borrowed
 __all__ = [
     "cell_distances_into",
     "clearance_batch",
+    "clearance_batch_parallel",
     "pair_extremes_batch",
     "pair_rate_into",
     "tree_frames_into",
@@ -280,3 +284,20 @@ def pair_extremes_batch(joints, geoms, pairs, Q, frames, ends, out, scratch, low
             d = out[i, 0]
             lowest[i] = min(lowest[i], d)
             highest[i] = max(highest[i], d)
+
+
+@parallel_kernel
+def clearance_batch_parallel(joints, geoms, pairs, Q, chunk, clearance, closest):
+    """:func:`clearance_batch` over numba's threads, ``chunk`` rows per task (own scratch)."""
+    K = Q.shape[0]
+    n_chunks = (K + chunk - 1) // chunk
+    for c in numba.prange(n_chunks):
+        frames = np.zeros((joints.shape[0], 15))
+        ends = np.zeros((geoms.shape[0], 10))
+        out = np.zeros((pairs.shape[0], 11))
+        scratch = np.zeros(8)
+        for k in range(c * chunk, min((c + 1) * chunk, K)):
+            i = cell_distances_into(joints, geoms, pairs, Q[k], frames, ends, out, scratch,
+                                    -math.inf)
+            closest[k] = i
+            clearance[k] = out[i, 0] if i >= 0 else math.inf

@@ -20,6 +20,7 @@ from stereotrack.errors import InvalidInputError
 from stereotrack.fast.cell_distance import (
     cell_distances_into,
     clearance_batch,
+    clearance_batch_parallel,
     pair_extremes_batch,
     pair_rate_into,
 )
@@ -90,9 +91,14 @@ class FastCellDistances:
         return [self.pair(int(i), q_dot_leader_rad_s) for i in indices]
 
 
+PARALLEL_FROM_ROWS = 2000
+"""From this many rows on, :func:`fast_clearance` runs over numba's threads."""
+
+
 def fast_clearance(distances: FastCellDistances, q_rad: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """(clearance (K,), closest pair (K,) int64) for the rows of q (K, all joints)."""
+    """(clearance (K,), closest pair (K,) int64) for the rows of q (K, all joints); from
+    ``PARALLEL_FROM_ROWS`` rows on in chunks over numba's threads (the same numbers)."""
     a = distances.arrays
     Q = np.ascontiguousarray(q_rad, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[1] != a.joints.shape[0]:
@@ -101,6 +107,14 @@ def fast_clearance(distances: FastCellDistances, q_rad: np.ndarray
     closest = np.empty(Q.shape[0], dtype=np.int64)
     args = (a.joints, a.geoms, a.pairs)
     scratch = (distances.frames, distances.ends, distances.out, distances.scratch)
+    if Q.shape[0] >= PARALLEL_FROM_ROWS:
+        import numba
+
+        chunk = max(256, Q.shape[0] // (4 * numba.get_num_threads()))
+        warm(clearance_batch_parallel, (*args, Q[:0], chunk, clearance[:0], closest[:0]),
+             "compiled clearance (threads)")
+        clearance_batch_parallel(*args, Q, chunk, clearance, closest)
+        return clearance, closest
     warm(clearance_batch, (*args, Q[:0], *scratch, clearance[:0], closest[:0]),
          "compiled clearance")
     clearance_batch(*args, Q, *scratch, clearance, closest)
