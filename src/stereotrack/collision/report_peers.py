@@ -50,6 +50,7 @@ def safe_cycle_times_ns(result) -> np.ndarray:  # noqa: ANN001
     cell = _cell(result)
     controller = SafePointingController(make_controller(cell.follower, result.config),
                                         cell_collision_model(cell.follower, cell.leader))
+    controller.compiled  # noqa: B018 (built and loaded before the first timed cycle)
     K = result.q_dot_rad_s.shape[0]
     out = np.empty(K, dtype=np.int64)
     clock = time.perf_counter_ns

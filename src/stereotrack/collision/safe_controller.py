@@ -170,21 +170,25 @@ class SafePointingController(ControllerWrapper):
         self._upper = robot.upper_rad - pointing.joint_margin_rad
         self._w0 = np.asarray(pointing.joint_weights, dtype=float)
         self.reset()
-        self._compiled = self._compile() if compiled else None
+        self._compiled = None
+        self._want_compiled = bool(compiled)
 
     def _compile(self):  # noqa: ANN202 (stereotrack.fast is imported on demand)
-        from stereotrack.fast.safe_controller import CompiledSafeCycle
+        """The compiled cycle, built (and compiled or loaded) on first use; None: reference."""
+        if self._want_compiled and self._compiled is None:
+            self._want_compiled = False
+            from stereotrack.fast.safe_controller import CompiledSafeCycle
 
-        try:
-            return CompiledSafeCycle(self)
-        except InvalidInputError as exc:
-            log.info("compiled safe cycle unavailable, using the reference: %s", exc)
-            return None
+            try:
+                self._compiled = CompiledSafeCycle(self)
+            except InvalidInputError as exc:
+                log.info("compiled safe cycle unavailable, using the reference: %s", exc)
+        return self._compiled
 
     @property
     def compiled(self) -> bool:
-        """True when the compiled kernel runs the cycle."""
-        return self._compiled is not None
+        """True when the compiled kernel runs the cycle (built here on first use)."""
+        return self._compile() is not None
 
     # -- state (the wrapped controller's settings: ControllerWrapper) -------------------------
     def reset(self) -> None:
@@ -224,7 +228,7 @@ class SafePointingController(ControllerWrapper):
         """:meth:`step` without input validation."""
         if self.leader_source is not None and not self._take_leader_sample(self.leader_source()):
             return self._hold_leader_unknown(q, p)
-        if self._compiled is not None:
+        if self._compiled is not None or (self._want_compiled and self._compile() is not None):
             return self._step_compiled(q, p, p_dot)
         cm = self.collision
         self.distances.update(cm.joint_vector(q, self._q_leader))

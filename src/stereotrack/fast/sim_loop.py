@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from stereotrack.controller import PointingController
+from stereotrack.errors import InvalidInputError
 from stereotrack.fast.compile_cache import warm
 from stereotrack.fast.controller import FastPointingController
 from stereotrack.fast.cycle import control_cycle
@@ -202,7 +203,10 @@ def run_safe_follower_fast(
 ) -> SafeFollowerRun:
     """The loop of the module docstring over K target samples (arrays (K, 3), q_leader (K, nl)
     or None: the collision model's rest pose, at rest)."""
-    fast = safe._compiled
+    fast = safe._compile()
+    if fast is None:
+        raise InvalidInputError("safe controller", "one with a compiled cycle",
+                                "settings the compiled path does not cover")
     pointing: FastPointingController = fast.pointing
     robot = safe.robot
     q0 = robot.check_joints(q0_rad, "q0_rad")
