@@ -72,11 +72,12 @@ def operator_input(cell: CellFile, kind: str | None = None) -> OperatorInput:
 def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float | None = None,
              local: bool = False, on_start: Any = None,
              operator: OperatorInput | None = None, on_live: Any = None,
-             recorder: Any = None) -> CellRunSummary:
+             recorder: Any = None, on_sessions: Any = None) -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
     ``on_live`` also gets the live figures (a viewer); ``recorder`` (a
-    :class:`stereotrack.recording.Recorder`) records both robots."""
+    :class:`stereotrack.recording.Recorder`) records both robots; ``on_sessions(sessions,
+    stack)`` once the sessions are made (the remote link wires itself in)."""
     from contextlib import ExitStack
 
     from stereotrack.cell.assemble import assemble
@@ -88,6 +89,8 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
         stack.callback(operator.close)
         sessions = assemble(cell, operator, local=local, duration_s=duration_s,
                             t0_s=time.perf_counter())
+        if on_sessions is not None:
+            on_sessions(sessions, stack)
         ep_f = stack.enter_context(UdpEndpoint(cell.follower.server_ip, cell.follower.port))
         ep_l = stack.enter_context(UdpEndpoint(cell.leader.server_ip, cell.leader.port))
         server = RsiServer(sessions.follower, ep_f, ServerOptions(duration_s=duration_s),

@@ -96,6 +96,12 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    help="accept datagrams from any sender (emulated robots on this machine)")
     r.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write both robots' statistics as JSON")
+    r.add_argument("--remote", default=None, metavar="ENDPOINT",
+                   help="the operator at a remote station (stereotrack station --connect): "
+                   "listen on this Zenoh endpoint, e.g. udp/0.0.0.0:7447 (extra 'remote'; "
+                   "docs/remote.md)")
+    r.add_argument("--simulated", action="store_true",
+                   help="with --remote: the simulated cell (emulated robots in this process)")
     _view_options(r)
     add_record_argument(r)
     r.set_defaults(func=_run)
@@ -160,6 +166,15 @@ def _run(args: argparse.Namespace) -> int:
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
     cell = load_cell_file(args.cell)
+    if args.remote is not None:
+        from stereotrack.remote.cell_side import run_remote_cell
+        from stereotrack.remote.session import parse_endpoint
+
+        out = run_remote_cell(cell, parse_endpoint(args.remote, "--remote"),
+                              simulated=args.simulated, duration_s=args.duration_s,
+                              local=args.local)
+        print(json.dumps(out, indent=2, allow_nan=True))
+        return 0
     with _viewer(args, cell, "stereotrack cell run") as put, recording(
             args, "cell run", cell_file=cell_text(args.cell)) as rec:
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,

@@ -30,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "cell",
     "replay",
     "inspect",
+    "station",
 )
 """Command modules, in the order ``--help`` lists them."""
 

@@ -1,0 +1,85 @@
+"""``stereotrack station``: the operator's station of a remote cell (``--connect``), or the
+whole chain on this machine through the link emulator (``--demo``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "station", help="the operator's station of a remote cell (Zenoh), or its demo",
+        description="The operator's station over Zenoh (docs/remote.md). --demo: the simulated "
+        "cell and the station on this machine through the link emulator (a UDP relay with "
+        "delay, jitter, loss, cut), a scripted operator's motion, then the same motion with no "
+        "link; prints the figures (--json: one object); exit status 1 if a dead-man stop went "
+        "past its braking bound or no set-point reached the leader.")
+    p.add_argument("cell", nargs="?", type=Path, default=None, metavar="CELL",
+                   help="the cell file (default: the shipped example, paper_lab.toml)")
+    mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--demo", action="store_true", help="cell and station through the "
+                      "link emulator on this machine")
+    d = p.add_argument_group("demo")
+    d.add_argument("--delay-ms", type=float, default=150.0, help="one-way delay (default 150)")
+    d.add_argument("--jitter-ms", type=float, default=20.0,
+                   help="delay varies uniformly by +- this (default 20)")
+    d.add_argument("--loss", type=float, default=0.03, help="share of datagrams lost, each "
+                   "way (0..1, default 0.03)")
+    d.add_argument("--cut-s", type=float, nargs=2, default=None, metavar=("START", "LENGTH"),
+                   help="cut the link from START for LENGTH seconds of the motion")
+    d.add_argument("--duration-s", type=float, default=120.0, metavar="S",
+                   help="the scripted motion's length (default 120)")
+    d.add_argument("--seed", type=int, default=0, help="the scripted operator's and link's seed")
+    d.add_argument("--no-local", action="store_true",
+                   help="skip the local run of the same motion")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_station)
+
+
+def _station(args: argparse.Namespace) -> int:
+    from stereotrack.cell import load_cell_file
+    from stereotrack.errors import InvalidInputError
+    from stereotrack.remote.demo import DemoOptions, run_demo
+
+    for name in ("delay_ms", "jitter_ms"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and 0 <= v <= 10_000):
+            raise InvalidInputError(f"--{name.replace('_', '-')}", "0..10000 ms", f"{v}")
+    if not (0.0 <= args.loss <= 1.0):
+        raise InvalidInputError("--loss", "a share in 0..1", f"{args.loss}")
+    cell = load_cell_file(args.cell)
+    report = run_demo(cell, DemoOptions(
+        delay_ms=args.delay_ms, jitter_ms=args.jitter_ms, loss=args.loss,
+        cut=None if args.cut_s is None else tuple(args.cut_s), duration_s=args.duration_s,
+        seed=args.seed, local=not args.no_local))
+    d = report.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2, allow_nan=True))
+    else:
+        print(_text(d))
+    ok = d["dead_man"]["all_within_bound"] and d["setpoints"]["applied"] > 0
+    return 0 if ok else 1
+
+
+def _text(d: dict) -> str:
+    lat, age, dm = d["command_latency_ms"], d["image_age_ms"], d["dead_man"]
+    pe, lo = d["pointing_error_deg"], d["local_pointing_error_deg"]
+    dr = d["dropped_messages"]
+    link = d["link"]
+    return "\n".join([
+        f"link: {link['delay_ms']:.0f} ms one way, +-{link['jitter_ms']:.0f} ms, loss "
+        f"{link['loss']:.1%}, cut {link['cut_s']}, {link['duration_s']:.0f} s",
+        f"command latency: p50 {lat['p50']:.1f} ms, p99 {lat['p99']:.1f} ms",
+        f"image: {d['image_fps']:.1f} fps, age p50 {age['p50']:.0f} ms, p99 {age['p99']:.0f} ms",
+        f"dead-man: {dm['stops']} stops, worst {dm['worst_distance_m'] * 1e3:.1f} mm against "
+        f"{dm['braking_bound_m'] * 1e3:.1f} mm, all within bound: {dm['all_within_bound']}",
+        f"pointing error: max {pe['max']:.4f} deg, RMS {pe['rms']:.4f} deg "
+        f"(local: max {lo['max']:.4f} deg, RMS {lo['rms']:.4f} deg)",
+        "dropped: " + ", ".join(f"{k} {dr[k]}" for k in ("malformed", "foreign", "stale",
+                                                         "out_of_sequence")),
+    ])

@@ -1,0 +1,140 @@
+"""The cell on the remote link: the leader driven by the station's set-points, the follower
+pointing on its own, the status, state and camera image sent back.
+
+* :func:`attach_remote`: wires a remote operator input and the link into a cell's sessions (the
+  real cell, ``stereotrack cell run --remote``, and the simulated one alike);
+* :func:`serve_simulated_cell`: the simulated cell (:class:`~stereotrack.remote.sim_cell.
+  SimulatedCell`, no robots) on the wall clock behind a Zenoh endpoint, until stopped; returns
+  :class:`RemoteCellRecord` with the figures (pointing error, each dead-man stop against its
+  braking bound, the set-points applied and when, the messages dropped).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from stereotrack.remote.applied import AppliedRecorder
+from stereotrack.remote.cell_link import CellLink, snapshot_of
+from stereotrack.remote.remote_input import RemoteOperatorInput
+
+__all__ = ["RemoteCellRecord", "attach_remote", "serve_simulated_cell"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RemoteCellRecord:
+    pointing_max_deg: float
+    pointing_rms_deg: float
+    stops: list[Any]
+    applied: list[tuple[int, float]]
+    """(seq, wall clock) of each set-point's first leader answer."""
+    dropped: dict[str, int]
+    received: int
+    accepted: int
+    cycles: int
+    late_cycles: int
+    images_sent: int
+    faults: tuple[str, ...]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def attach_remote(cell: Any, sessions: Any, session: Any, remote: RemoteOperatorInput, *,
+                  image: bool = True) -> tuple[AppliedRecorder, CellLink]:
+    """The leader's planner wrapped (:class:`AppliedRecorder`) and the link (not started)."""
+    remote.attach(sessions.drive)
+    recorder = AppliedRecorder(sessions.drive, remote)
+    sessions.leader.planner = recorder
+    link = CellLink(session, cell, remote, recorder, lambda: snapshot_of(sessions),
+                    image=image)
+    return recorder, link
+
+
+def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None = None,
+                         stop: threading.Event | None = None, ready: Any = None,
+                         image: bool = True, rt_priority: int | None = None) -> RemoteCellRecord:
+    """The simulated cell listening on ``endpoint`` (module docstring); ``ready()`` is called
+    once it listens and runs; ``rt_priority``: its control loop's SCHED_FIFO priority."""
+    from stereotrack.cell.dry_run import figures
+    from stereotrack.remote.session import open_session
+    from stereotrack.remote.sim_cell import SimulatedCell
+    from stereotrack.remote.stop_figures import stop_figures
+
+    stop = stop or threading.Event()
+    remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
+    sim = SimulatedCell(cell, remote)
+    remote.clock = sim.robot_clock  # arrivals on the robots' clock (sim_cell's docstring)
+    session = open_session(listen=(endpoint,))
+    try:
+        recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image)
+        with link:
+            if ready is not None:
+                ready()
+            sim.run_paced(duration_s, stop, rt_priority=rt_priority)
+        t0 = sim.sessions.drive.t0_s
+    finally:
+        session.close()
+    s = sim.sessions
+    f_rep, l_rep = sim.follower.report(), sim.leader.report()
+    fig = figures(cell, s, sim.estimate, cell.follower.controller, f_rep, l_rep, None,
+                  sim.cycles * sim.period_s, faults=sim.faults())
+    # the dead-man's times (since t0) are the emulated robots' (sim_cell's docstring)
+    resumes = [tr.t_s - t0 for tr in recorder.transitions if tr.following]
+    stops = stop_figures(cell, s.leader_robot, np.array(l_rep.trace),
+                         list(s.drive.dead_man.stops), resumes)
+    log.info("simulated cell: %d cycles (%d late), %d set-points accepted of %d", sim.cycles,
+             sim.late_cycles, remote.accepted, remote.received)
+    return RemoteCellRecord(
+        fig.pointing_max_deg, fig.pointing_rms_deg, stops, list(recorder.applied_wall),
+        dict(remote.dropped), remote.received, remote.accepted, sim.cycles, sim.late_cycles,
+        link.images_sent, fig.faults,
+        {"t0_s": t0, "transitions": [tuple(tr) for tr in recorder.transitions],
+         "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
+         "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s})
+
+
+
+
+def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
+                    duration_s: float | None = None, local: bool = False,
+                    image: bool = True) -> dict[str, Any]:
+    """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
+    or the simulated one) driven from the station over the link, until SIGINT/SIGTERM or
+    ``duration_s``. Returns the run's summary (as JSON-able figures)."""
+    from stereotrack.remote.session import open_session
+    from stereotrack.rsi.pc.server import stop_signals
+
+    if simulated:
+        stop = threading.Event()
+        with stop_signals(stop.set):
+            rec = serve_simulated_cell(
+                cell, endpoint, duration_s=duration_s, stop=stop, image=image,
+                ready=lambda: print(f"stereotrack cell run: simulated cell on {endpoint}",
+                                    flush=True))
+        return {"pointing_error_deg": {"max": rec.pointing_max_deg,
+                                       "rms": rec.pointing_rms_deg},
+                "dead_man_stops": [s.to_dict() for s in rec.stops],
+                "setpoints": {"received": rec.received, "accepted": rec.accepted,
+                              "applied": len(rec.applied)},
+                "dropped": rec.dropped, "faults": list(rec.faults)}
+    from stereotrack.cell.run import run_cell
+
+    remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
+    session = open_session(listen=(endpoint,))
+    try:
+        def wire(sessions: Any, stack: Any) -> None:
+            _, link = attach_remote(cell, sessions, session, remote, image=image)
+            stack.enter_context(link)
+
+        summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,
+                           on_sessions=wire)
+    finally:
+        session.close()
+    return {**summary.to_dict(), "setpoints": {"received": remote.received,
+                                               "accepted": remote.accepted},
+            "dropped": dict(remote.dropped)}

@@ -1,0 +1,218 @@
+"""Encode and decode the link's messages (pure: bytes in, typed messages out; no sockets).
+
+:func:`decode` validates against the kind's JSON Schema (:mod:`stereotrack.remote.schemas`,
+with ``jsonschema``) and raises :class:`MessageDroppedError` with ``kind``:
+
+* ``"malformed"``: not UTF-8 JSON, NaN or Infinity in it, a schema violation, a bad image
+  header or JPEG bytes that do not start with the JPEG marker;
+* ``"foreign"``: well-formed but not for us: another message kind or version (``schema``),
+  or another cell (``cell``).
+
+The receivers count each kind and go on (a bad message never reaches the control loop).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+from dataclasses import asdict, dataclass, field
+from functools import cache
+from typing import Any
+
+from stereotrack.errors import StereotrackError
+from stereotrack.remote.schemas import SCHEMAS
+
+__all__ = ["CellState", "CellStatus", "ImageFrame", "LinkQuality", "MessageDroppedError",
+           "SetPoint", "StationView", "decode", "encode"]
+
+DROP_KINDS = ("malformed", "foreign", "stale", "out_of_sequence")
+_JPEG_SOI = b"\xff\xd8"
+_MAX_HEADER = 4096
+
+
+class MessageDroppedError(StereotrackError):
+    """A message refused by the codec; ``kind`` is ``"malformed"`` or ``"foreign"``."""
+
+    def __init__(self, kind: str, detail: str) -> None:
+        super().__init__(f"{kind} message dropped: {detail}")
+        self.kind = kind
+        self.detail = detail
+
+
+@dataclass(frozen=True)
+class StationView:
+    """What the station sees of the cell's messages (sent back in each set-point)."""
+
+    status_transit_min_s: float | None = None
+    image_fps: float = 0.0
+    image_loss: float = 0.0
+    image_age_ms: float | None = None
+
+
+@dataclass(frozen=True)
+class SetPoint:
+    cell: str
+    seq: int
+    t_send_s: float
+    v_world_m_s: tuple[float, float, float]
+    enabled: bool
+    link: StationView = field(default_factory=StationView)
+
+
+@dataclass(frozen=True)
+class LinkQuality:
+    setpoint_transit_min_s: float | None = None
+    clock_offset_s: float | None = None
+    one_way_delay_s: float | None = None
+    setpoint_age_ms: float | None = None
+    setpoint_loss: float = 0.0
+    dropped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(DROP_KINDS, 0))
+
+
+@dataclass(frozen=True)
+class ImageSettings:
+    fps: float = 0.0
+    width_px: int = 0
+    height_px: int = 0
+    quality: int = 0
+
+
+@dataclass(frozen=True)
+class CellStatus:
+    cell: str
+    seq: int
+    t_send_s: float
+    mode: str
+    stop_reason: str | None
+    pointing_error_deg: float | None
+    clamps: int
+    faults: tuple[str, ...]
+    applied_seq: int | None
+    t_applied_s: float | None
+    stops: int
+    link: LinkQuality = field(default_factory=LinkQuality)
+    image: ImageSettings = field(default_factory=ImageSettings)
+
+
+@dataclass(frozen=True)
+class CellState:
+    cell: str
+    seq: int
+    t_send_s: float
+    q_follower_rad: tuple[float, ...]
+    q_leader_rad: tuple[float, ...]
+    p_target_world_m: tuple[float, float, float] | None
+
+
+@dataclass(frozen=True)
+class ImageFrame:
+    cell: str
+    seq: int
+    t_send_s: float
+    t_capture_s: float
+    width_px: int
+    height_px: int
+    jpeg: bytes = b""
+
+
+_KIND_OF = {SetPoint: "setpoint", CellStatus: "status", CellState: "state", ImageFrame: "image"}
+
+
+def _clean(value: Any) -> Any:
+    """Finite numbers only (a NaN or infinity becomes null); tuples become lists."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    return value
+
+
+def encode(message: SetPoint | CellStatus | CellState | ImageFrame) -> bytes:
+    """The message's payload (JSON; for an image the header then the JPEG)."""
+    kind = _KIND_OF[type(message)]
+    body = asdict(message)
+    jpeg = body.pop("jpeg", None)
+    doc = {"schema": f"stereotrack.remote.{kind}/1", **_clean(body)}
+    if kind == "image":
+        doc["encoding"] = "jpeg"
+    text = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+    if kind != "image":
+        return text
+    return struct.pack(">I", len(text)) + text + (jpeg or b"")
+
+
+@cache
+def _validator(kind: str) -> Any:
+    from jsonschema import Draft202012Validator
+
+    return Draft202012Validator(SCHEMAS[kind])
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
+def _parse(kind: str, text: bytes, cell: str) -> dict[str, Any]:
+    try:
+        doc = json.loads(text.decode("utf-8"), parse_constant=_reject_constant)
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise MessageDroppedError("malformed", f"not JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise MessageDroppedError("malformed", f"a JSON {type(doc).__name__}, not an object")
+    expected = f"stereotrack.remote.{kind}/1"
+    if doc.get("schema") != expected:
+        raise MessageDroppedError("foreign", f"schema {doc.get('schema')!r}, expected {expected!r}")
+    if doc.get("cell") != cell:
+        raise MessageDroppedError("foreign", f"cell {doc.get('cell')!r}, expected {cell!r}")
+    error = next(iter(_validator(kind).iter_errors(doc)), None)
+    if error is not None:
+        where = "/".join(str(p) for p in error.absolute_path) or "(top)"
+        raise MessageDroppedError("malformed", f"{kind} at {where}: {error.message}")
+    doc.pop("schema")
+    return doc
+
+
+def decode(kind: str, payload: bytes, cell: str) -> SetPoint | CellStatus | CellState | ImageFrame:
+    """The message of ``kind`` ("setpoint", "status", "state", "image") for ``cell``, or
+    :class:`MessageDroppedError` (module docstring)."""
+    payload = bytes(payload)
+    if kind == "image":
+        if len(payload) < 4:
+            raise MessageDroppedError("malformed", "image shorter than its header length")
+        (n,) = struct.unpack(">I", payload[:4])
+        if n > _MAX_HEADER or 4 + n > len(payload):
+            raise MessageDroppedError("malformed",
+                                      f"image header length {n} of {len(payload)} bytes")
+        doc = _parse(kind, payload[4:4 + n], cell)
+        jpeg = payload[4 + n:]
+        if not jpeg.startswith(_JPEG_SOI):
+            raise MessageDroppedError("malformed", "image bytes are not a JPEG")
+        return ImageFrame(**_known(ImageFrame, doc), jpeg=jpeg)
+    doc = _parse(kind, payload, cell)
+    if kind == "setpoint":
+        return SetPoint(**{**_known(SetPoint, doc), "v_world_m_s": tuple(doc["v_world_m_s"]),
+                           "link": StationView(**_known(StationView, doc["link"]))})
+    if kind == "status":
+        link = doc["link"]
+        return CellStatus(**{**_known(CellStatus, doc), "faults": tuple(doc["faults"]),
+                             "link": LinkQuality(**_known(LinkQuality, link)),
+                             "image": ImageSettings(**_known(ImageSettings, doc["image"]))})
+    if kind == "state":
+        p = doc["p_target_world_m"]
+        return CellState(**{**_known(CellState, doc),
+                            "q_follower_rad": tuple(doc["q_follower_rad"]),
+                            "q_leader_rad": tuple(doc["q_leader_rad"]),
+                            "p_target_world_m": None if p is None else tuple(p)})
+    raise MessageDroppedError("foreign", f"unknown message kind {kind!r}")
+
+
+def _known(cls: type, doc: dict[str, Any]) -> dict[str, Any]:
+    """The fields of ``cls`` in ``doc`` (extra properties, allowed by the schema, are left)."""
+    names = cls.__dataclass_fields__  # type: ignore[attr-defined]
+    out = {k: v for k, v in doc.items() if k in names}
+    if "dropped" in out:
+        out["dropped"] = {k: int(out["dropped"][k]) for k in DROP_KINDS}
+    return out

@@ -1,0 +1,262 @@
+"""``stereotrack station --demo``: the simulated cell and the station on this machine, through
+the link emulator, on a scripted operator's motion; and the same motion with no link between.
+
+    station (this process) --udp--> link emulator (threads here) --udp--> simulated cell
+                                                                          (a process of its own)
+
+The station sends the scripted set-points (:class:`~stereotrack.cell.operator_input.
+ScriptedOperator` from the leader's start, the cell file's max speed) for ``duration_s`` from
+when the link is up; the impairments' windows (``cut``, ``freeze``, ``loss_windows``) count from
+then. Then the cell stops (while set-points still come: the end is no dead-man stop) and
+reports. Figures (:class:`DemoReport`), with both sides' clocks read on this machine:
+
+* ``command_latency_ms``: a set-point's send time to the leader's first answer carrying it
+  (the station's clock offset, when a test sets one, taken out);
+* ``image_fps``, ``image_age_ms``: frames received per second at the station over the motion,
+  and receive time - capture time;
+* ``dead_man``: every stop against its braking bound (:mod:`stereotrack.remote.stop_figures`);
+* ``pointing_error_deg`` and ``local_pointing_error_deg``: the follower's error (max, RMS after
+  the first second) over the link and on the same motion driven locally (simulated time);
+* ``dropped_messages``: by kind, the cell's (set-points) and the station's (status, state,
+  image) together, and each side's.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import multiprocessing as mp
+import queue
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError, StereotrackError
+from stereotrack.remote.codec import DROP_KINDS
+from stereotrack.remote.relay import LinkEmulator, LinkSettings
+
+__all__ = ["DemoOptions", "DemoReport", "run_demo"]
+
+log = logging.getLogger(__name__)
+
+_LINK_UP_TIMEOUT_S = 60.0
+CELL_RT_PRIORITY = 20
+"""The simulated cell's control loop runs SCHED_FIFO at this where permitted (a shared machine
+would otherwise keep it off the CPU for a good part of a second at times)."""
+
+
+@dataclass(frozen=True)
+class DemoOptions:
+    delay_ms: float = 150.0
+    jitter_ms: float = 20.0
+    loss: float = 0.03
+    cut: tuple[float, float] | None = None
+    duration_s: float = 120.0
+    seed: int = 0
+    freeze: tuple[float, float] | None = None
+    loss_windows: tuple[tuple[float, float, float], ...] = ()
+    duplicate: float = 0.0
+    rate_kbit: float | None = None
+    station_clock_offset_s: float = 0.0
+    image: bool = True
+    local: bool = True
+    """Also run the same motion with no link (the local figures)."""
+    bad_messages: int = 0
+    """A test's: this many malformed and as many foreign set-points sent as the motion starts."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.duration_s) and 2.0 <= self.duration_s <= 3600.0):
+            raise InvalidInputError("--duration-s", "2..3600 s", f"{self.duration_s}")
+        for name, w in (("--cut-s", self.cut), ("freeze", self.freeze)):
+            if w is not None and not (w[0] >= 0 and w[1] > 0 and w[0] + w[1] <= self.duration_s):
+                raise InvalidInputError(name, "START >= 0, LENGTH > 0, inside the run", f"{w}")
+
+    def link(self) -> LinkSettings:
+        return LinkSettings(
+            delay_s=self.delay_ms / 1e3, jitter_s=self.jitter_ms / 1e3, loss=self.loss,
+            cuts=() if self.cut is None else (tuple(self.cut),),
+            freezes=() if self.freeze is None else (tuple(self.freeze),),
+            loss_windows=self.loss_windows, duplicate=self.duplicate, rate_kbit=self.rate_kbit,
+            seed=self.seed)
+
+
+@dataclass(frozen=True)
+class DemoReport:
+    options: DemoOptions
+    command_latency_ms: dict[str, float]
+    image_fps: float
+    image_age_ms: dict[str, float]
+    dead_man: dict[str, Any]
+    pointing_error_deg: dict[str, float]
+    local_pointing_error_deg: dict[str, float]
+    dropped_messages: dict[str, Any]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        o = self.options
+        return {
+            "link": {"delay_ms": o.delay_ms, "jitter_ms": o.jitter_ms, "loss": o.loss,
+                     "cut_s": None if o.cut is None else list(o.cut),
+                     "duration_s": o.duration_s},
+            "command_latency_ms": self.command_latency_ms,
+            "image_fps": self.image_fps,
+            "image_age_ms": self.image_age_ms,
+            "dead_man": self.dead_man,
+            "pointing_error_deg": self.pointing_error_deg,
+            "local_pointing_error_deg": self.local_pointing_error_deg,
+            "dropped_messages": self.dropped_messages,
+            **self.extra,
+        }
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _cell_main(cell: Any, endpoint: str, ready: Any, stop: Any, out: Any, image: bool) -> None:
+    """The simulated cell's process."""
+    from stereotrack.remote.cell_side import serve_simulated_cell
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s cell %(name)s: %(message)s")
+    # the loop's own stalls under load (its figures say how many): not worth a line each
+    logging.getLogger("stereotrack.rsi.pc.link_monitor").setLevel(logging.ERROR)
+    sys.setswitchinterval(0.001)  # the control loop waits less for the GIL
+    try:
+        rec = serve_simulated_cell(cell, endpoint, stop=stop, ready=ready.set, image=image,
+                                   rt_priority=CELL_RT_PRIORITY)
+        out.put(("ok", rec))
+    except Exception as exc:  # noqa: BLE001 (reported to the parent, which raises)
+        out.put(("error", f"{type(exc).__name__}: {exc}"))
+
+
+def _percentiles(x: list[float]) -> dict[str, float]:
+    if not x:
+        return {"p50": math.nan, "p99": math.nan}
+    a = np.asarray(x, dtype=float)
+    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99))}
+
+
+def scripted_command(cell: Any, duration_s: float, seed: int) -> Any:
+    """The demo operator: ``(v, enabled)`` at station time t since the motion's start."""
+    from stereotrack.cell.operator_input import ScriptedOperator
+
+    r0 = cell.leader_robot().camera_pose(np.radians(cell.leader.start_deg))[0]
+    script = ScriptedOperator(r0, duration_s, cell.leader.period_s, seed=seed,
+                              max_speed_m_s=cell.operator.max_speed_m_s)
+    return script, lambda t: (script.velocity_at(t), True)
+
+
+def local_run(cell: Any, duration_s: float, seed: int) -> dict[str, float]:
+    """The same motion with no link: the script drives the simulated cell directly."""
+    from stereotrack.cell.dry_run import figures
+    from stereotrack.remote.sim_cell import SimulatedCell
+
+    script, _ = scripted_command(cell, duration_s, seed)
+    sim = SimulatedCell(cell, script)
+    sim.run_simulated(duration_s)
+    fig = figures(cell, sim.sessions, sim.estimate, cell.follower.controller,
+                  sim.follower.report(), sim.leader.report(), None, duration_s,
+                  faults=sim.faults())
+    return {"max": fig.pointing_max_deg, "rms": fig.pointing_rms_deg}
+
+
+def _inject(session: Any, station: Any, n: int) -> None:
+    """n malformed (not JSON) and n foreign (another cell's) set-points on the cell's key."""
+    from stereotrack.remote.codec import SetPoint, encode
+
+    if n <= 0:
+        return
+    raw = session.declare_publisher(station.keys.setpoint)
+    for k in range(n):
+        raw.put(b"\x00 not a set-point")
+        raw.put(encode(SetPoint("another-cell", 10**6 + k, station.now(), (0.5, 0.0, 0.0), True)))
+    raw.undeclare()
+
+
+def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
+    """Module docstring."""
+    from stereotrack.remote.session import open_session
+    from stereotrack.remote.station import Station
+    from stereotrack.remote.stop_figures import worst
+
+    ctx = mp.get_context("spawn")
+    ready, stop, out = ctx.Event(), ctx.Event(), ctx.Queue()
+    port = _free_udp_port()
+    endpoint = f"udp/127.0.0.1:{port}"
+    proc = ctx.Process(target=_cell_main, args=(cell, endpoint, ready, stop, out, options.image),
+                       name="stereotrack-simulated-cell", daemon=True)
+    proc.start()
+    try:
+        t_wait = time.perf_counter()
+        while not ready.wait(0.2):
+            if not proc.is_alive() or time.perf_counter() - t_wait > _LINK_UP_TIMEOUT_S:
+                try:
+                    why = out.get(timeout=1.0)[1]
+                except queue.Empty:
+                    why = f"exit code {proc.exitcode}"
+                raise StereotrackError(f"the simulated cell did not start: {why}")
+        log.info("demo: the simulated cell is up after %.1f s", time.perf_counter() - t_wait)
+        script, command = scripted_command(cell, options.duration_s, options.seed)
+        with LinkEmulator(("127.0.0.1", port), options.link(), armed=False) as relay:
+            session = open_session(connect=(f"udp/127.0.0.1:{relay.address[1]}",))
+            try:
+                station = Station(session, cell.name, lambda t: ((0.0, 0.0, 0.0), False),
+                                  clock_offset_s=options.station_clock_offset_s)
+                with station:
+                    t_wait = time.perf_counter()
+                    while station.status is None:
+                        if time.perf_counter() - t_wait > _LINK_UP_TIMEOUT_S:
+                            raise StereotrackError("no status from the cell through the link")
+                        time.sleep(0.05)
+                    log.info("demo: the link is up after %.1f s", time.perf_counter() - t_wait)
+                    relay.arm()
+                    station.t_start_s = station.now()
+                    station.command = command
+                    seq0 = station._seq
+                    _inject(session, station, options.bad_messages)
+                    time.sleep(options.duration_s)
+                    t_end = station.now()
+                    stop.set()
+                    status, rec = out.get(timeout=120.0)
+                    if status != "ok":
+                        raise StereotrackError(f"the simulated cell failed: {rec}")
+                sent = {k: v for k, v in station.sent.items() if k > seq0}
+                images = [a for a in station.images
+                          if station.t_start_s <= a.t_receive_s <= t_end]
+                station_dropped = dict(station.dropped)
+                station_latency = list(station.latencies_ms)
+            finally:
+                session.close()
+            counters = relay.counters
+    finally:
+        stop.set()
+        proc.join(timeout=30.0)
+        if proc.is_alive():
+            proc.terminate()
+    off = options.station_clock_offset_s
+    latency = [1e3 * (t_app - (sent[seq] - off)) for seq, t_app in rec.applied if seq in sent]
+    ages = [1e3 * (a.t_receive_s - off - a.t_capture_s) for a in images]
+    local = (local_run(cell, options.duration_s, options.seed) if options.local
+             else {"max": math.nan, "rms": math.nan})
+    dm = worst(rec.stops)
+    dropped = {k: rec.dropped[k] + station_dropped[k] for k in DROP_KINDS}
+    return DemoReport(
+        options, _percentiles(latency), len(images) / options.duration_s, _percentiles(ages),
+        {**dm, "each": [s.to_dict() for s in rec.stops]},
+        {"max": rec.pointing_max_deg, "rms": rec.pointing_rms_deg}, local,
+        {**dropped, "cell": rec.dropped, "station": station_dropped},
+        {"setpoints": {"sent": len(sent), "received": rec.received, "accepted": rec.accepted,
+                       "applied": len(rec.applied)},
+         "station_estimates": {"command_latency_ms": _percentiles(station_latency)},
+         "cell": {"cycles": rec.cycles, "late_cycles": rec.late_cycles,
+                  "images_sent": rec.images_sent, "faults": list(rec.faults),
+                  **{k: v for k, v in rec.extra.items() if k != "transitions"}},
+         "relay": {"received": counters.received, "delivered": counters.delivered,
+                   "lost": counters.lost, "cut": counters.cut, "held": counters.held,
+                   "duplicated": counters.duplicated}})

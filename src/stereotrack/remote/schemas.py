@@ -1,0 +1,113 @@
+"""The payloads' JSON Schemas (draft 2020-12), one per message kind; docs/remote.md lists them.
+
+Every message carries ``schema`` (its kind and version), ``cell`` (the cell file's name), ``seq``
+(increasing by one per message of that kind from that sender) and ``t_send_s`` (the sender's
+monotonic clock when it was sent, s). Numbers are finite (no NaN, no Infinity: JSON has none;
+the codec refuses the extensions). The image is binary: a 4-byte big-endian header length, the
+header (JSON, :data:`IMAGE_HEADER`), then the JPEG bytes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["IMAGE_HEADER", "SCHEMAS", "SETPOINT", "STATE", "STATUS"]
+
+_NUM: dict[str, Any] = {"type": "number"}
+_OPT_NUM: dict[str, Any] = {"type": ["number", "null"]}
+_COUNT: dict[str, Any] = {"type": "integer", "minimum": 0}
+
+
+def _vec(n: int) -> dict[str, Any]:
+    return {"type": "array", "items": _NUM, "minItems": n, "maxItems": n}
+
+
+def _message(kind: str, properties: dict[str, Any], required: list[str]) -> dict[str, Any]:
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": f"stereotrack.remote.{kind}/1",
+        "type": "object",
+        "properties": {
+            "schema": {"const": f"stereotrack.remote.{kind}/1"},
+            "cell": {"type": "string", "pattern": "^[A-Za-z0-9_.-]{1,64}$"},
+            "seq": {"type": "integer", "minimum": 1},
+            "t_send_s": _NUM,
+            **properties,
+        },
+        "required": ["schema", "cell", "seq", "t_send_s", *required],
+    }
+
+
+SETPOINT = _message("setpoint", {
+    "v_world_m_s": {**_vec(3), "description": "the leader tool's velocity set-point, world, m/s"},
+    "enabled": {"type": "boolean", "description": "the enabling (dead-man) button is held"},
+    "link": {
+        "type": "object",
+        "description": "what the station sees of the cell's messages",
+        "properties": {
+            "status_transit_min_s": {**_OPT_NUM, "description": "min over a window of "
+                                     "(station receive time - cell send time) of the status"},
+            "image_fps": {"type": "number", "minimum": 0},
+            "image_loss": {"type": "number", "minimum": 0, "maximum": 1},
+            "image_age_ms": _OPT_NUM,
+        },
+        "required": ["status_transit_min_s", "image_fps", "image_loss", "image_age_ms"],
+    },
+}, ["v_world_m_s", "enabled", "link"])
+
+_DROPPED = {"type": "object", "properties": {k: _COUNT for k in (
+    "malformed", "foreign", "stale", "out_of_sequence")},
+    "required": ["malformed", "foreign", "stale", "out_of_sequence"]}
+
+STATUS = _message("status", {
+    "mode": {"enum": ["following", "stopped"], "description": "the leader follows the operator "
+             "or is held (braked to rest)"},
+    "stop_reason": {"type": ["string", "null"], "description": "why the leader does not follow: "
+                    "no input, released, stale, input lost"},
+    "pointing_error_deg": _OPT_NUM,
+    "clamps": _COUNT,
+    "faults": {"type": "array", "items": {"type": "string"}},
+    "applied_seq": {"type": ["integer", "null"], "description": "the newest set-point a leader "
+                    "answer carried"},
+    "t_applied_s": {**_OPT_NUM, "description": "when (cell clock)"},
+    "stops": _COUNT,
+    "link": {
+        "type": "object",
+        "properties": {
+            "setpoint_transit_min_s": {**_OPT_NUM, "description": "min over a window of (cell "
+                                       "receive time - station send time) of the set-points"},
+            "clock_offset_s": {**_OPT_NUM, "description": "cell clock - station clock"},
+            "one_way_delay_s": _OPT_NUM,
+            "setpoint_age_ms": {**_OPT_NUM, "description": "the newest set-point's age over "
+                                "the fastest transit"},
+            "setpoint_loss": {"type": "number", "minimum": 0, "maximum": 1},
+            "dropped": _DROPPED,
+        },
+        "required": ["setpoint_transit_min_s", "clock_offset_s", "one_way_delay_s",
+                     "setpoint_age_ms", "setpoint_loss", "dropped"],
+    },
+    "image": {
+        "type": "object",
+        "properties": {"fps": {"type": "number", "minimum": 0}, "width_px": _COUNT,
+                       "height_px": _COUNT, "quality": _COUNT},
+        "required": ["fps", "width_px", "height_px", "quality"],
+    },
+}, ["mode", "stop_reason", "pointing_error_deg", "clamps", "faults", "applied_seq",
+    "t_applied_s", "stops", "link", "image"])
+
+STATE = _message("state", {
+    "q_follower_rad": {"type": "array", "items": _NUM, "minItems": 1, "maxItems": 16},
+    "q_leader_rad": {"type": "array", "items": _NUM, "minItems": 1, "maxItems": 16},
+    "p_target_world_m": {**_vec(3), "type": ["array", "null"]},
+}, ["q_follower_rad", "q_leader_rad", "p_target_world_m"])
+
+IMAGE_HEADER = _message("image", {
+    "t_capture_s": {**_NUM, "description": "when the joints drawn were measured (cell clock)"},
+    "width_px": {"type": "integer", "minimum": 8, "maximum": 8192},
+    "height_px": {"type": "integer", "minimum": 8, "maximum": 8192},
+    "encoding": {"const": "jpeg"},
+}, ["t_capture_s", "width_px", "height_px", "encoding"])
+
+SCHEMAS: dict[str, dict[str, Any]] = {"setpoint": SETPOINT, "status": STATUS, "state": STATE,
+                                      "image": IMAGE_HEADER}
+"""Each kind's schema, by kind."""

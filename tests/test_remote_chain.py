@@ -1,0 +1,55 @@
+"""The whole chain on loopback through the link emulator: the station's scripted set-points in,
+the simulated cell's leader moving, status, state and image back; under one run, a cut, a 2 s
+freeze and a burst of 30 % loss, duplicates, a station clock 5 s off, and malformed and foreign
+set-points; every dead-man stop within its braking bound. (The long runs are the CLI's:
+``stereotrack station --demo``.)"""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+pytestmark = pytest.mark.skipif(
+    any(importlib.util.find_spec(m) is None for m in ("zenoh", "jsonschema")),
+    reason="the remote extra is not installed")
+
+DELAY_MS = 100.0
+JITTER_MS = 10.0
+
+
+def test_the_chain_through_a_bad_link():
+    from stereotrack.cell import load_cell_file
+    from stereotrack.remote.demo import DemoOptions, run_demo
+
+    opts = DemoOptions(delay_ms=DELAY_MS, jitter_ms=JITTER_MS, loss=0.03, cut=(2.0, 1.0),
+                       freeze=(4.0, 2.0), loss_windows=((6.5, 1.0, 0.3),), duplicate=0.02,
+                       duration_s=8.0, station_clock_offset_s=5.0, local=False,
+                       bad_messages=5, seed=1)
+    d = run_demo(load_cell_file(None), opts).to_dict()
+    sp = d["setpoints"]
+    # operator input in, leader motion out
+    assert sp["applied"] > 100 and d["cell"]["leader_travel_m"] > 0.2
+    lat = d["command_latency_ms"]
+    assert DELAY_MS - JITTER_MS <= lat["p50"] <= DELAY_MS + JITTER_MS + 40.0
+    # the station's own estimate (offset 5 s taken out from the messages alone) agrees
+    est = d["station_estimates"]["command_latency_ms"]
+    assert abs(est["p50"] - lat["p50"]) < 20.0
+    # image and status back
+    assert d["image_fps"] > 1.0 and d["cell"]["images_sent"] > 10
+    assert DELAY_MS - JITTER_MS <= d["image_age_ms"]["p50"] <= DELAY_MS + 150.0
+    # the cut and the freeze stop the leader, each within its braking bound
+    dm = d["dead_man"]
+    reasons = [s["reason"] for s in dm["each"]]
+    assert dm["stops"] >= 2 and set(reasons) == {"stale"}, dm
+    assert dm["all_within_bound"], dm["each"]
+    # the freeze's flood is stale; the duplicated datagrams Zenoh's transport drops itself
+    # (its sequence numbers; ours are the unit tests'); bad messages counted
+    cell = d["dropped_messages"]["cell"]
+    assert cell["stale"] > 50
+    assert d["relay"]["duplicated"]["up"] > 0
+    assert sp["applied"] <= sp["accepted"] <= sp["received"]
+    assert 1 <= cell["malformed"] <= 5 and 1 <= cell["foreign"] <= 5
+    # the follower kept pointing throughout
+    assert d["pointing_error_deg"]["max"] < 0.5
+    assert d["cell"]["faults"] == []

@@ -1,0 +1,101 @@
+"""The link emulator (a UDP relay on loopback): delay and jitter, order, loss, cut, freeze,
+duplicates, both directions."""
+
+from __future__ import annotations
+
+import socket
+import struct
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from stereotrack.errors import InvalidInputError
+from stereotrack.remote.relay import LinkEmulator, LinkSettings
+
+
+def _exchange(settings, n=150, period_s=0.005, reply=False):
+    """Send n numbered datagrams station -> cell through the relay (the cell echoes them with
+    ``reply``); returns [(k, t_sent since the relay's start, t_received - t_sent)] at the cell
+    (or back at the station) and the relay's counters."""
+    cell = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    cell.bind(("127.0.0.1", 0))
+    station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    station.bind(("127.0.0.1", 0))
+    got = []
+    done = threading.Event()
+
+    def receive():
+        rx = station if reply else cell
+        for s in (cell, station):
+            s.settimeout(0.02)
+        while not done.is_set():
+            if reply:
+                try:
+                    data, back = cell.recvfrom(100)
+                    cell.sendto(data, back)
+                except TimeoutError:
+                    pass
+            try:
+                data, _ = rx.recvfrom(100)
+            except TimeoutError:
+                continue
+            k, t_sent = struct.unpack(">Id", data)
+            got.append((k, t_sent, time.monotonic() - t_sent))
+
+    th = threading.Thread(target=receive, daemon=True)
+    th.start()
+    with LinkEmulator(cell.getsockname(), settings) as relay:
+        for k in range(n):
+            station.sendto(struct.pack(">Id", k, time.monotonic()), relay.address)
+            time.sleep(period_s)
+        time.sleep(0.3 + 2 * settings.delay_s + settings.jitter_s)
+        done.set()
+        th.join()
+        counters = relay.counters
+        got = [(k, t - relay.t0_s, d) for k, t, d in got]
+    cell.close()
+    station.close()
+    return got, counters
+
+
+def test_delay_and_jitter_keep_the_order():
+    got, c = _exchange(LinkSettings(delay_s=0.05, jitter_s=0.01))
+    k = [g[0] for g in got]
+    delay = np.array([g[2] for g in got])
+    assert k == sorted(k) and len(k) == 150
+    assert 0.039 <= np.percentile(delay, 5) and np.median(delay) < 0.07
+    assert c.delivered["up"] == 150
+
+
+def test_loss_cut_and_duplicates_are_counted():
+    got, c = _exchange(LinkSettings(loss=0.2, cuts=((0.3, 0.2),), duplicate=0.1, seed=2),
+                       n=250)
+    k = np.array([g[0] for g in got])
+    t_sent = np.array([g[1] for g in got])
+    assert c.cut["up"] > 25 and not np.any((t_sent > 0.301) & (t_sent < 0.499))
+    assert 0.1 < c.lost["up"] / c.received["up"] < 0.3
+    assert c.duplicated["up"] > 10 and len(k) > len(set(k.tolist()))
+
+
+def test_a_freeze_holds_then_floods():
+    got, c = _exchange(LinkSettings(delay_s=0.01, freezes=((0.2, 0.3),)), n=120)
+    held = [(t, d) for _, t, d in got if 0.2 <= t < 0.5]
+    assert c.held["up"] == len(held) >= 30
+    thaw = np.array([t + d for t, d in held])  # arrival, since the relay's start
+    assert np.all(thaw >= 0.5 + 0.01 - 1e-3) and np.ptp(thaw) < 0.1  # together at the thaw
+
+
+def test_the_way_back_goes_through_the_relay_too():
+    got, c = _exchange(LinkSettings(delay_s=0.03), n=50, reply=True)
+    rtt = np.array([g[2] for g in got])
+    assert len(got) == 50 and np.min(rtt) >= 0.059
+    assert c.delivered["down"] == 50
+
+
+@pytest.mark.parametrize("bad", [dict(delay_s=-1), dict(loss=1.5), dict(cuts=((1.0, -1.0),)),
+                                 dict(rate_kbit=0)])
+def test_bad_settings(bad):
+    with pytest.raises(InvalidInputError):
+        LinkSettings(**bad)
