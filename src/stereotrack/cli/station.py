@@ -1,5 +1,5 @@
-"""``stereotrack station``: the operator's station of a remote cell (``--connect``), or the
-whole chain on this machine through the link emulator (``--demo``)."""
+"""``stereotrack station``: the operator's station of a remote cell (``--connect``: its page in
+the browser), or the whole chain on this machine through the link emulator (``--demo``)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from stereotrack.cli.arguments import tcp_port
+
     p = sub.add_parser(
         "station", help="the operator's station of a remote cell (Zenoh), or its demo",
         description="The operator's station over Zenoh (docs/remote.md). --demo: the simulated "
@@ -22,8 +24,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("cell", nargs="?", type=Path, default=None, metavar="CELL",
                    help="the cell file (default: the shipped example, paper_lab.toml)")
     mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--connect", default=None, metavar="ENDPOINT",
+                      help="the cell's Zenoh endpoint (stereotrack cell run --remote), e.g. "
+                      "udp/10.0.0.5:7447: the station's page in the browser (camera, the "
+                      "cell in 3D, delay and loss, status; gamepad or keyboard)")
     mode.add_argument("--demo", action="store_true", help="cell and station through the "
                       "link emulator on this machine")
+    c = p.add_argument_group("connect")
+    c.add_argument("--port", type=tcp_port, default=8090, help="the page's port on 127.0.0.1")
+    c.add_argument("--no-browser", action="store_true", help="do not open a browser")
     d = p.add_argument_group("demo")
     d.add_argument("--delay-ms", type=float, default=150.0, help="one-way delay (default 150)")
     d.add_argument("--jitter-ms", type=float, default=20.0,
@@ -32,8 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "way (0..1, default 0.03)")
     d.add_argument("--cut-s", type=float, nargs=2, default=None, metavar=("START", "LENGTH"),
                    help="cut the link from START for LENGTH seconds of the motion")
-    d.add_argument("--duration-s", type=float, default=120.0, metavar="S",
-                   help="the scripted motion's length (default 120)")
+    d.add_argument("--duration-s", type=float, default=None, metavar="S",
+                   help="--demo: the scripted motion's length (default 120); --connect: stop "
+                   "after S seconds (default: until SIGINT)")
     d.add_argument("--seed", type=int, default=0, help="the scripted operator's and link's seed")
     d.add_argument("--no-local", action="store_true",
                    help="skip the local run of the same motion")
@@ -46,6 +56,10 @@ def _station(args: argparse.Namespace) -> int:
     from stereotrack.errors import InvalidInputError
     from stereotrack.remote.demo import DemoOptions, run_demo
 
+    if args.connect is not None:
+        return _connect(args)
+    if args.duration_s is None:
+        args.duration_s = 120.0
     for name in ("delay_ms", "jitter_ms"):
         v = getattr(args, name)
         if not (math.isfinite(v) and 0 <= v <= 10_000):
@@ -64,6 +78,24 @@ def _station(args: argparse.Namespace) -> int:
         print(_text(d))
     ok = d["dead_man"]["all_within_bound"] and d["setpoints"]["applied"] > 0
     return 0 if ok else 1
+
+
+def _connect(args: argparse.Namespace) -> int:
+    from stereotrack.cell import load_cell_file
+    from stereotrack.errors import InvalidInputError
+    from stereotrack.remote.session import parse_endpoint
+    from stereotrack.remote.station_run import serve_station
+
+    endpoint = parse_endpoint(args.connect, "--connect")
+    if args.duration_s is not None and not (math.isfinite(args.duration_s)
+                                            and args.duration_s > 0):
+        raise InvalidInputError("--duration-s", "a duration > 0 s", f"{args.duration_s}")
+    cell = load_cell_file(args.cell)
+    figures = serve_station(cell, endpoint, port=args.port, open_browser=not args.no_browser,
+                            duration_s=args.duration_s)
+    if args.json:
+        print(json.dumps(figures, indent=2, allow_nan=True))
+    return 0
 
 
 def _text(d: dict) -> str:

@@ -1,0 +1,154 @@
+"""The station's browser page (``stereotrack station --connect``): served on 127.0.0.1 by a
+small HTTP server in a thread (the standard library's), the page itself ``station.html``.
+
+    GET  /              the page
+    GET  /figures.json  the station's figures (delay, loss, latency, status, the alert), both
+                        robots' link origins and the target (world, m) for the 3D view
+    GET  /image.jpg     the newest camera frame (204 before any)
+    POST /input         the operator's input from the page: {"v_world_m_s": [3], "enabled": b}
+
+The page draws the camera image, the cell in 3D (the robots as lines through their link
+origins, seen from a view the operator can turn), the figures, and the alert prominently (a red
+banner: why the cell does not follow); it reads the gamepad through the browser's Gamepad API
+(left stick: x/y, right stick: z, right shoulder button held: enabled) or the keyboard (w/s,
+a/d, r/f; space held: enabled) and posts it at 25 Hz.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from stereotrack.errors import InvalidInputError
+
+__all__ = ["StationPage"]
+
+log = logging.getLogger(__name__)
+
+_MAX_POST = 4096
+
+
+class _Poses:
+    """Link origins of both robots (own Pinocchio data: the HTTP threads' own)."""
+
+    def __init__(self, cell: Any) -> None:
+        from stereotrack.view.link_poses import LinkPoser
+
+        self._lock = threading.Lock()
+        self._posers = {"follower": LinkPoser(cell.follower_robot()),
+                        "leader": LinkPoser(cell.leader_robot())}
+
+    def points(self, name: str, q: Any) -> list[list[float]]:
+        poser = self._posers[name]
+        with self._lock:
+            poses = poser.poses(np.asarray(q, dtype=float))
+        return [[round(float(v), 4) for v in poses[link].p_world_m] for link in poser.links
+                if link in poses]
+
+
+class StationPage:
+    """Args: station: the :class:`~stereotrack.remote.station.Station`; page_input: its
+    :class:`~stereotrack.remote.page_input.PageInput`; cell: the cell file (robots to draw);
+    port: on 127.0.0.1 (0: any free port, see ``url``)."""
+
+    def __init__(self, station: Any, page_input: Any, cell: Any, port: int = 8090) -> None:
+        self.station = station
+        self.page_input = page_input
+        self.poses = _Poses(cell)
+        self.html = resources.files("stereotrack.remote").joinpath("station.html").read_bytes()
+        page = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, fmt: str, *args: Any) -> None:
+                log.debug("page: " + fmt, *args)
+
+            def _send(self, code: int, body: bytes, ctype: str) -> None:
+                self.send_response(code)
+                self.send_header("Content-Type", ctype)
+                self.send_header("Cache-Control", "no-store")
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+            def do_GET(self) -> None:  # noqa: N802 (the standard library's name)
+                path = self.path.split("?")[0]
+                if path == "/":
+                    self._send(200, page.html, "text/html; charset=utf-8")
+                elif path == "/figures.json":
+                    body = json.dumps(page.figures(), allow_nan=False, default=float).encode()
+                    self._send(200, body, "application/json")
+                elif path == "/image.jpg":
+                    jpeg = page.station.jpeg
+                    if jpeg is None:
+                        self._send(204, b"", "image/jpeg")
+                    else:
+                        self._send(200, jpeg, "image/jpeg")
+                else:
+                    self._send(404, b"not found", "text/plain")
+
+            def do_POST(self) -> None:  # noqa: N802
+                if self.path != "/input":
+                    self._send(404, b"not found", "text/plain")
+                    return
+                n = int(self.headers.get("Content-Length") or 0)
+                if not 0 < n <= _MAX_POST:
+                    self._send(400, b"bad length", "text/plain")
+                    return
+                try:
+                    page.page_input.post(json.loads(self.rfile.read(n)))
+                except (ValueError, InvalidInputError) as exc:
+                    self._send(400, str(exc).encode(), "text/plain")
+                    return
+                self._send(204, b"", "text/plain")
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", port), Handler)
+        self.server.daemon_threads = True
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/"
+        self._thread: threading.Thread | None = None
+
+    def figures(self) -> dict[str, Any]:
+        f = self.station.figures()
+        st = self.station.state
+        scene = None
+        if st is not None:
+            scene = {"follower": self.poses.points("follower", st.q_follower_rad),
+                     "leader": self.poses.points("leader", st.q_leader_rad),
+                     "target": None if st.p_target_world_m is None
+                     else list(st.p_target_world_m)}
+        last = self.station.images[-1] if self.station.images else None
+        f.update(scene=scene, image_seq=None if last is None else last.seq,
+                 page_input={"posts": self.page_input.posts, "refused": self.page_input.refused})
+        return _finite(f)
+
+    def start(self) -> StationPage:
+        self._thread = threading.Thread(target=self.server.serve_forever, name="station-page",
+                                        daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+    def __enter__(self) -> StationPage:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _finite(x: Any) -> Any:
+    """JSON-able: a non-finite float becomes null."""
+    if isinstance(x, float):
+        return x if np.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    return x
