@@ -159,3 +159,25 @@ def test_malformed_and_foreign_set_points_are_counted_and_change_nothing():
     assert remote.dropped == {"malformed": 2, "foreign": 2, "stale": 0, "out_of_sequence": 0}
     s = remote.sample(0.17)
     assert s.seq == 1 and remote.sample(0.18) is None
+
+
+def test_a_restarted_station_is_a_new_stream_after_a_silence_never_a_replay():
+    remote = RemoteOperatorInput(CELL, TIMEOUT)
+    dm = DeadMan(TIMEOUT, 0.5, 2.0, T)
+    remote.attach(types.SimpleNamespace(t0_s=0.0, dead_man=dm))
+    for k in range(1, 51):  # the first station: seq 1..50, then it dies
+        remote.receive(encode(SetPoint(CELL, k, k * PERIOD, (0.1, 0, 0), True)), k * PERIOD + 0.1)
+        assert dm.update(remote.sample(k * PERIOD + 0.1), k * PERIOD + 0.1) is not None
+    # a late duplicate within the silence: out of sequence
+    assert remote.receive(encode(SetPoint(CELL, 10, 0.2, (0.1, 0, 0), True)), 1.2) == \
+        "out_of_sequence"
+    assert dm.update(remote.sample(1.4), 1.4) is None  # stale: stopped
+    # an old one after the silence is a new stream's first, but stale: not followed
+    assert remote.receive(encode(SetPoint(CELL, 20, 0.4, (0.1, 0, 0), True)), 3.0) == "stale"
+    # the restarted station (seq from 1, another clock): followed again
+    t = 3.5
+    for k in range(1, 20):
+        t += PERIOD
+        remote.receive(encode(SetPoint(CELL, k, 100.0 + t, (0.1, 0, 0), True)), t + 0.1)
+        v = dm.update(remote.sample(t + 0.1), t + 0.1)
+    assert v is not None and remote.restarts >= 1 and [s.reason for s in dm.stops] == ["stale"]

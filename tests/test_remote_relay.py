@@ -26,17 +26,19 @@ def _exchange(settings, n=150, period_s=0.005, reply=False):
     got = []
     done = threading.Event()
 
+    def echo():  # the cell answers each datagram, in a thread of its own
+        cell.settimeout(0.02)
+        while not done.is_set():
+            try:
+                data, back = cell.recvfrom(100)
+            except TimeoutError:
+                continue
+            cell.sendto(data, back)
+
     def receive():
         rx = station if reply else cell
-        for s in (cell, station):
-            s.settimeout(0.02)
+        rx.settimeout(0.02)
         while not done.is_set():
-            if reply:
-                try:
-                    data, back = cell.recvfrom(100)
-                    cell.sendto(data, back)
-                except TimeoutError:
-                    pass
             try:
                 data, _ = rx.recvfrom(100)
             except TimeoutError:
@@ -44,6 +46,8 @@ def _exchange(settings, n=150, period_s=0.005, reply=False):
             k, t_sent = struct.unpack(">Id", data)
             got.append((k, t_sent, time.monotonic() - t_sent))
 
+    if reply:
+        threading.Thread(target=echo, daemon=True).start()
     th = threading.Thread(target=receive, daemon=True)
     th.start()
     with LinkEmulator(cell.getsockname(), settings) as relay:
@@ -82,8 +86,8 @@ def test_loss_cut_and_duplicates_are_counted():
 def test_a_freeze_holds_then_floods():
     got, c = _exchange(LinkSettings(delay_s=0.01, freezes=((0.2, 0.3),)), n=120)
     held = [(t, d) for _, t, d in got if 0.2 <= t < 0.5]
-    assert c.held["up"] == len(held) >= 30
-    thaw = np.array([t + d for t, d in held])  # arrival, since the relay's start
+    assert abs(c.held["up"] - len(held)) <= 2 and len(held) >= 30  # edges: admitted later
+    thaw = np.array([t + d for t, d in held if t < 0.49])  # arrival, since the relay's start
     assert np.all(thaw >= 0.5 + 0.01 - 1e-3) and np.ptp(thaw) < 0.1  # together at the thaw
 
 

@@ -108,8 +108,9 @@ def _text(d: dict) -> str:
         f"{link['loss']:.1%}, cut {link['cut_s']}, {link['duration_s']:.0f} s",
         f"command latency: p50 {lat['p50']:.1f} ms, p99 {lat['p99']:.1f} ms",
         f"image: {d['image_fps']:.1f} fps, age p50 {age['p50']:.0f} ms, p99 {age['p99']:.0f} ms",
-        f"dead-man: {dm['stops']} stops, worst {dm['worst_distance_m'] * 1e3:.1f} mm against "
-        f"{dm['braking_bound_m'] * 1e3:.1f} mm, all within bound: {dm['all_within_bound']}",
+        f"dead-man: {dm['stops']} stops" + ("" if not dm["stops"] else
+        f", worst {dm['worst_distance_m'] * 1e3:.1f} mm against "
+        f"{dm['braking_bound_m'] * 1e3:.1f} mm, all within bound: {dm['all_within_bound']}"),
         f"pointing error: max {pe['max']:.4f} deg, RMS {pe['rms']:.4f} deg "
         f"(local: max {lo['max']:.4f} deg, RMS {lo['rms']:.4f} deg)",
         "dropped: " + ", ".join(f"{k} {dr[k]}" for k in ("malformed", "foreign", "stale",

@@ -49,7 +49,8 @@ class AppliedRecorder:
     def plan(self, q_rad: np.ndarray, t_s: float) -> list[float] | None:
         step = self.drive.plan(q_rad, t_s)
         seq = self.remote.handed_seq
-        if step is not None and seq and (self.applied_seq is None or seq > self.applied_seq):
+        if step is not None and seq and seq != self.applied_seq and (
+                self.applied_seq is None or seq > self.applied_seq or self.remote.restarts):
             wall = float(self.wall_clock())
             self.applied_seq = seq
             self.t_applied_s = wall

@@ -45,8 +45,9 @@ log = logging.getLogger(__name__)
 
 _LINK_UP_TIMEOUT_S = 60.0
 CELL_RT_PRIORITY = 20
-"""The simulated cell's control loop runs SCHED_FIFO at this where permitted (a shared machine
-would otherwise keep it off the CPU for a good part of a second at times)."""
+"""The simulated cell's control loop, the station's sending thread and the link emulator's
+threads run SCHED_FIFO at this where permitted (a shared machine would otherwise keep them off
+the CPU for a good part of a second at times)."""
 
 
 @dataclass(frozen=True)
@@ -203,11 +204,13 @@ def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
                 raise StereotrackError(f"the simulated cell did not start: {why}")
         log.info("demo: the simulated cell is up after %.1f s", time.perf_counter() - t_wait)
         script, command = scripted_command(cell, options.duration_s, options.seed)
-        with LinkEmulator(("127.0.0.1", port), options.link(), armed=False) as relay:
+        with LinkEmulator(("127.0.0.1", port), options.link(), armed=False,
+                          rt_priority=CELL_RT_PRIORITY) as relay:
             session = open_session(connect=(f"udp/127.0.0.1:{relay.address[1]}",))
             try:
                 station = Station(session, cell.name, lambda t: ((0.0, 0.0, 0.0), False),
-                                  clock_offset_s=options.station_clock_offset_s)
+                                  clock_offset_s=options.station_clock_offset_s,
+                                  rt_priority=CELL_RT_PRIORITY)
                 with station:
                     t_wait = time.perf_counter()
                     while station.status is None:

@@ -4,8 +4,8 @@ ladder of levels, moved by what the station reports back in its set-points.
 Once a second, with the station's view (received frame rate, share of frames lost, the frames'
 age) and the link's one-way delay d:
 
-* down one level when the frames queue (age - d > ``queue_ms``) or are lost (> ``loss_high``),
-  at most once per ``hold_s``;
+* down one level when the frames queue (age - d > ``queue_ms``) or are lost (> ``loss_high``,
+  counted by the station over 5 s), at most once per ``hold_s``;
 * up one level after ``clean_s`` of neither (age - d <= ``queue_ms``, loss < ``loss_low``);
 * to the lowest level when nothing came back from the station for ``silent_s`` (a cut link:
   frames are still sent, few, for when it comes back); before the station's first view, the
@@ -39,7 +39,7 @@ LEVELS = (
 
 class AdaptiveImageRate:
     def __init__(self, levels: tuple[ImageLevel, ...] = LEVELS, start: int = 3, *,
-                 queue_ms: float = 150.0, loss_high: float = 0.2, loss_low: float = 0.1,
+                 queue_ms: float = 150.0, loss_high: float = 0.25, loss_low: float = 0.15,
                  hold_s: float = 2.0, clean_s: float = 3.0, silent_s: float = 2.0) -> None:
         self.levels = levels
         self.index = min(max(0, start), len(levels) - 1)

@@ -103,10 +103,14 @@ class LinkEmulator:
         target: the cell peer's UDP address (its Zenoh listen endpoint).
         settings: the impairments (module docstring).
         listen: where the station's peer connects (port 0: any free port; see ``address``).
+        armed: the windows count from the start (else from :meth:`arm`).
+        rt_priority: the relay's threads run SCHED_FIFO at this where permitted.
     """
 
     def __init__(self, target: tuple[str, int], settings: LinkSettings | None = None,
-                 listen: tuple[str, int] = ("127.0.0.1", 0), armed: bool = True) -> None:
+                 listen: tuple[str, int] = ("127.0.0.1", 0), armed: bool = True,
+                 rt_priority: int | None = None) -> None:
+        self.rt_priority = rt_priority
         self.target = (str(target[0]), int(target[1]))
         self.settings = settings or LinkSettings()
         self.counters = RelayCounters()
@@ -131,13 +135,21 @@ class LinkEmulator:
     def start(self) -> LinkEmulator:
         self.t0_s = time.monotonic()
         for target in (self._receive_loop, self._deliver_loop):
-            th = threading.Thread(target=target, name=f"link-emulator-{target.__name__}",
-                                  daemon=True)
+            th = threading.Thread(target=self._realtime, args=(target,), daemon=True,
+                                  name=f"link-emulator-{target.__name__}")
             th.start()
             self._threads.append(th)
         log.info("link emulator on %s:%d -> %s:%d: %s", *self.address, *self.target,
                  self.settings)
         return self
+
+    def _realtime(self, loop: object) -> None:
+        """Run a thread's loop at ``rt_priority`` (SCHED_FIFO where permitted): the emulated
+        link should add no stalls of its own on a loaded machine."""
+        from stereotrack.rsi.timing.realtime import realtime_priority
+
+        with realtime_priority(self.rt_priority):
+            loop()  # type: ignore[operator]
 
     def arm(self) -> None:
         """The impairments' windows count from now."""

@@ -8,13 +8,19 @@ Each set-point that arrives (Zenoh's callback thread, :meth:`RemoteOperatorInput
 * its transit a = receive - send added to the clock estimate (:mod:`stereotrack.remote.clock`;
   the station's own transit minimum B comes along in the set-point);
 * dropped as ``out_of_sequence`` when its sequence number is not above the newest accepted
-  (late, reordered, duplicated: a gap never replays old set-points);
+  (late, reordered, duplicated: a gap never replays old set-points), unless nothing was
+  accepted for ``restart_after_s`` (1 s): then it starts a new stream (a restarted station
+  counts from 1 again), still judged by the deadline below on the same clock estimate (an old
+  message is no new stream's start: it is stale; a new station whose clock is behind the old
+  one's is refused as stale until the estimate's window has passed, 10 s);
 * dropped as ``stale`` when it comes later than its deadline, its send time plus the apparent
   offset A plus the dead-man timeout (a frozen link's flood when it thaws);
 * otherwise it is the newest set-point.
 
 Each control cycle (:meth:`sample`) hands the newest set-point over once (None while nothing
-newer came) and sets the dead-man's clock offset to A (on the drive's clock): the dead-man
+newer came), numbered by this input's own count (the dead-man's sequence never goes back, also
+across a station's restart), and sets the dead-man's clock offset to A (on the drive's clock):
+the dead-man
 stops the leader when the newest set-point is older than the timeout over the fastest delivery,
 whatever the two clocks' offset (:mod:`stereotrack.cell.dead_man`).
 """
@@ -45,9 +51,13 @@ class RemoteOperatorInput:
         clock: the receive clock (the server's: ``time.perf_counter``).
     """
 
-    def __init__(self, cell_name: str, timeout_s: float, clock: Any = time.perf_counter) -> None:
+    def __init__(self, cell_name: str, timeout_s: float, clock: Any = time.perf_counter, *,
+                 restart_after_s: float = 1.0) -> None:
         self.cell_name = cell_name
         self.timeout_s = float(timeout_s)
+        self.restart_after_s = float(restart_after_s)
+        self.restarts = 0
+        self._handed_count = 0
         self.clock = clock
         self.estimator = ClockOffsetEstimator()
         self.dropped = dict.fromkeys(DROP_KINDS, 0)
@@ -77,9 +87,16 @@ class RemoteOperatorInput:
                 return self._drop(exc.kind, exc.detail)
             if not isinstance(sp, SetPoint):
                 return self._drop("foreign", f"a {type(sp).__name__}, not a set-point")
+            newest = self._newest
+            if (newest is not None and sp.seq <= newest.seq and self.t_last_arrival_s is not None
+                    and t - self.t_last_arrival_s > self.restart_after_s):
+                log.warning("set-points: a new stream from seq %d (after %d, %.1f s silent)",
+                            sp.seq, newest.seq, t - self.t_last_arrival_s)
+                self.restarts += 1
+                self._newest = newest = None
+                self.handed_seq = 0
             self.estimator.add(sp.t_send_s, t)
             self.estimator.set_reverse(sp.link.status_transit_min_s)
-            newest = self._newest
             if newest is not None and sp.seq <= newest.seq:
                 return self._drop("out_of_sequence", f"seq {sp.seq} after {newest.seq}")
             age = self.estimator.age_s(sp.t_send_s, t)
@@ -107,8 +124,9 @@ class RemoteOperatorInput:
         if sp is None or sp.seq <= self.handed_seq:
             return None
         self.handed_seq = sp.seq
+        self._handed_count += 1
         return OperatorSample(np.array(sp.v_world_m_s, dtype=float), bool(sp.enabled),
-                              float(sp.t_send_s), int(sp.seq))
+                              float(sp.t_send_s), self._handed_count)
 
     def newest_age_ms(self, t_now_s: float) -> float | None:
         """The newest set-point's age over the fastest delivery, ms (None before any)."""

@@ -46,6 +46,8 @@ __all__ = ["ImageArrival", "Station"]
 log = logging.getLogger(__name__)
 
 _SILENT_S = 1.0
+_IMAGE_WINDOW_S = 5.0
+"""The image loss is counted over this (a few frames a second: a short window is noise)."""
 
 
 class ImageArrival(NamedTuple):
@@ -63,10 +65,13 @@ class Station:
         command: ``command(t_s) -> (v (3,), enabled)``, t on the station's clock since start.
         rate_hz: set-points per second.
         clock_offset_s: added to the station's clock (a test of a station clock that is off).
+        rt_priority: the sending thread runs SCHED_FIFO at this where permitted.
     """
 
     def __init__(self, session: Any, cell_name: str, command: Any, *, rate_hz: float = 50.0,
-                 clock_offset_s: float = 0.0, keep: int = 100_000) -> None:
+                 clock_offset_s: float = 0.0, keep: int = 100_000,
+                 rt_priority: int | None = None) -> None:
+        self.rt_priority = rt_priority
         self.session = session
         self.cell_name = cell_name
         self.keys = link_keys(cell_name)
@@ -77,13 +82,16 @@ class Station:
         self.estimator = ClockOffsetEstimator()
         self.dropped = dict.fromkeys(DROP_KINDS, 0)
         self.sent: dict[int, float] = {}
+        """Send time of each set-point (the newest ``keep``)."""
         self.images: deque[ImageArrival] = deque(maxlen=keep)
-        self.latencies_ms: list[float] = []
+        self.latencies_ms: deque[float] = deque(maxlen=keep)
         self.status: CellStatus | None = None
         self.t_status_s: float | None = None
         self.state: CellState | None = None
         self.jpeg: bytes | None = None
         self.last_command: tuple[tuple[float, float, float], bool] = ((0.0, 0.0, 0.0), False)
+        self.t_enabled_s: float | None = None
+        """When the operator last pressed the enabling button (station clock)."""
         self.t_start_s = self.now()
         self._seq = 0
         self._lock = threading.Lock()
@@ -132,10 +140,11 @@ class Station:
         now = self.now()
         with self._lock:
             recent = [a for a in self.images if a.t_receive_s > now - 2.0]
-            lost = sum(n for t, n in self._image_losses if t > now - 2.0)
+            lost = sum(n for t, n in self._image_losses if t > now - _IMAGE_WINDOW_S)
+            over = [a for a in self.images if a.t_receive_s > now - _IMAGE_WINDOW_S]
             ages = [self._image_age_ms(a) for a in recent[-5:]]
         fps = len(recent) / 2.0
-        got = len(recent)
+        got = len(over)
         loss = lost / (lost + got) if lost + got else 0.0
         ages = [a for a in ages if a is not None]
         return StationView(self.estimator.transit_min_s, fps, min(1.0, loss),
@@ -148,12 +157,21 @@ class Station:
         t = self.now()
         sp = SetPoint(self.cell_name, self._seq, t, v, bool(enabled), self._view_cached)
         self._pub.put(encode(sp))
-        if len(self.sent) < self.keep:
-            self.sent[self._seq] = t
+        self.sent[self._seq] = t
+        if len(self.sent) > self.keep:
+            self.sent.pop(next(iter(self.sent)))
+        if enabled and not self.last_command[1]:
+            self.t_enabled_s = t
         self.last_command = (v, bool(enabled))
         return self._seq
 
     def _send_loop(self) -> None:
+        from stereotrack.rsi.timing.realtime import realtime_priority
+
+        with realtime_priority(self.rt_priority):
+            self._send_paced()
+
+    def _send_paced(self) -> None:
         t_next = time.perf_counter()
         k = 0
         while not self._stop.is_set():
@@ -236,7 +254,10 @@ class Station:
         if st.faults:
             return "fault: " + "; ".join(st.faults)
         v, enabled = self.last_command
-        if st.mode == "stopped" and enabled:
+        # a press takes a round trip (and the status period) to show: no alert before that
+        d = self.estimator.one_way_delay_s or 0.0
+        settled = self.t_enabled_s is None or now - self.t_enabled_s > 2 * d + 0.3
+        if st.mode == "stopped" and enabled and settled:
             return f"the leader is held: {st.stop_reason or 'stopped'}"
         return None
 
@@ -244,7 +265,7 @@ class Station:
         """The live figures (for the page and the log)."""
         with self._lock:
             st = self.status
-            lat = self.latencies_ms[-50:]
+            lat = list(self.latencies_ms)[-50:]
         view = self.view()
         return {
             "t_s": self.now() - self.t_start_s,

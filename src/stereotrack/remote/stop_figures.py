@@ -84,11 +84,12 @@ def stop_figures(cell: Any, leader_robot: Any, trace: np.ndarray, stops: list[An
     return out
 
 
-def worst(figs: list[StopFigure]) -> dict[str, float | int]:
-    """stops, worst distance, the bound at that stop, worst distance / bound."""
+def worst(figs: list[StopFigure]) -> dict[str, Any]:
+    """stops, the worst stop's distance and bound (the largest distance / bound), that ratio,
+    whether all are within their bounds (None for the figures of no stop)."""
     if not figs:
-        return {"stops": 0, "worst_distance_m": 0.0, "braking_bound_m": math.nan,
-                "worst_ratio": 0.0, "all_within_bound": True}
+        return {"stops": 0, "worst_distance_m": None, "braking_bound_m": None,
+                "worst_ratio": None, "all_within_bound": True}
     ratios = [f.distance_m / f.braking_bound_m if f.braking_bound_m > 0
               else (0.0 if f.distance_m == 0 else math.inf) for f in figs]
     k = int(np.argmax(ratios))
