@@ -57,7 +57,6 @@ def run_link(duration_s=8.0, *, offset_s=5.0, cut=None, freeze=None, loss_window
     remote = RemoteOperatorInput(CELL, TIMEOUT)
     dm = DeadMan(TIMEOUT, 0.5, 2.0, T)
     remote.attach(types.SimpleNamespace(t0_s=0.0, dead_man=dm))
-    sent_at = {}
     rows = []
     i = 0
     for c in range(int(duration_s / T)):
@@ -66,11 +65,9 @@ def run_link(duration_s=8.0, *, offset_s=5.0, cut=None, freeze=None, loss_window
             remote.receive(arrivals[i][1], arrivals[i][0])
             i += 1
         s = remote.sample(t)
-        if s is not None:
-            sent_at[s.seq] = s.t_s - offset_s
         v = dm.update(s, t)
-        seq = remote.handed_seq
-        age = t - sent_at[seq] if seq in sent_at else np.nan
+        seq = remote.handed_seq  # the station's sequence number, sent at (seq - 1) PERIOD
+        age = t - (seq - 1) * PERIOD if seq else np.nan
         rows.append((t, v is not None, seq, age))
     return np.array(rows), remote, dm
 

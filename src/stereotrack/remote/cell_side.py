@@ -68,7 +68,7 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
     stop = stop or threading.Event()
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
     sim = SimulatedCell(cell, remote)
-    remote.clock = sim.robot_clock  # arrivals on the robots' clock (sim_cell's docstring)
+    remote.control_clock = sim.robot_clock  # the robots' clock (remote_input's docstring)
     session = open_session(listen=(endpoint,))
     try:
         recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image)

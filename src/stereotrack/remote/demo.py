@@ -6,9 +6,11 @@ the link emulator, on a scripted operator's motion; and the same motion with no 
 
 The station sends the scripted set-points (:class:`~stereotrack.cell.operator_input.
 ScriptedOperator` from the leader's start, the cell file's max speed) for ``duration_s`` from
-when the link is up; the impairments' windows (``cut``, ``freeze``, ``loss_windows``) count from
-then. Then the cell stops (while set-points still come: the end is no dead-man stop) and
-reports. Figures (:class:`DemoReport`), with both sides' clocks read on this machine:
+when the link is up (both sides and the link emulator favoured on the CPU: nice -10, their
+loops SCHED_FIFO, where permitted: they stand for two dedicated machines); the impairments'
+windows (``cut``, ``freeze``, ``loss_windows``) count from then. Then the cell stops (while
+set-points still come: the end is no dead-man stop) and reports. Figures (:class:`DemoReport`),
+with both sides' clocks read on this machine:
 
 * ``command_latency_ms``: a set-point's send time to the leader's first answer carrying it
   (the station's clock offset, when a test sets one, taken out);
@@ -26,6 +28,7 @@ from __future__ import annotations
 import logging
 import math
 import multiprocessing as mp
+import os
 import queue
 import socket
 import sys
@@ -44,6 +47,8 @@ __all__ = ["DemoOptions", "DemoReport", "run_demo"]
 log = logging.getLogger(__name__)
 
 _LINK_UP_TIMEOUT_S = 60.0
+DEMO_NICE = -10
+"""The demo's threads (both sides, the link emulator) run at this nice value where permitted."""
 CELL_RT_PRIORITY = 20
 """The simulated cell's control loop, the station's sending thread and the link emulator's
 threads run SCHED_FIFO at this where permitted (a shared machine would otherwise keep them off
@@ -120,10 +125,22 @@ def _free_udp_port() -> int:
         return int(s.getsockname()[1])
 
 
+def _favour(nice: int = DEMO_NICE) -> None:
+    """This thread, and the threads it starts from now on (Zenoh's among them), at a higher
+    share of the CPU (Linux: the nice value is per thread and inherited; root only, else a
+    line in the log): the two sides stand for two dedicated machines, not for two of many jobs
+    on a shared one."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except (OSError, AttributeError) as exc:
+        log.info("demo: ordinary CPU share (%s)", exc)
+
+
 def _cell_main(cell: Any, endpoint: str, ready: Any, stop: Any, out: Any, image: bool) -> None:
     """The simulated cell's process."""
     from stereotrack.remote.cell_side import serve_simulated_cell
 
+    _favour()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s cell %(name)s: %(message)s")
     # the loop's own stalls under load (its figures say how many): not worth a line each
     logging.getLogger("stereotrack.rsi.pc.link_monitor").setLevel(logging.ERROR)
@@ -188,6 +205,8 @@ def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
 
     ctx = mp.get_context("spawn")
     ready, stop, out = ctx.Event(), ctx.Event(), ctx.Queue()
+    previous_nice = os.getpriority(os.PRIO_PROCESS, 0) if hasattr(os, "getpriority") else None
+    _favour()
     port = _free_udp_port()
     endpoint = f"udp/127.0.0.1:{port}"
     proc = ctx.Process(target=_cell_main, args=(cell, endpoint, ready, stop, out, options.image),
@@ -242,6 +261,8 @@ def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
         proc.join(timeout=30.0)
         if proc.is_alive():
             proc.terminate()
+        if previous_nice is not None:
+            _favour(previous_nice)
     off = options.station_clock_offset_s
     latency = [1e3 * (t_app - (sent[seq] - off)) for seq, t_app in rec.applied if seq in sent]
     ages = [1e3 * (a.t_receive_s - off - a.t_capture_s) for a in images]

@@ -49,10 +49,13 @@ class RemoteOperatorInput:
         cell_name: the cell's name (a set-point of another cell is foreign).
         timeout_s: the dead-man timeout (also the deadline past the fastest delivery).
         clock: the receive clock (the server's: ``time.perf_counter``).
+        control_clock: the control loop's clock (default: the receive clock).
     """
 
     def __init__(self, cell_name: str, timeout_s: float, clock: Any = time.perf_counter, *,
-                 restart_after_s: float = 1.0) -> None:
+                 restart_after_s: float = 1.0, control_clock: Any = None) -> None:
+        self.control_clock = control_clock
+        self._newest_due_s = 0.0
         self.cell_name = cell_name
         self.timeout_s = float(timeout_s)
         self.restart_after_s = float(restart_after_s)
@@ -79,6 +82,8 @@ class RemoteOperatorInput:
     def receive(self, payload: bytes, t_receive_s: float | None = None) -> str | None:
         """Take one payload; returns the drop kind or None when accepted."""
         t = self.clock() if t_receive_s is None else float(t_receive_s)
+        r = t if (t_receive_s is not None or self.control_clock is None) else float(
+            self.control_clock())
         with self._lock:
             self.received += 1
             try:
@@ -103,6 +108,7 @@ class RemoteOperatorInput:
             if age > self.timeout_s:
                 return self._drop("stale", f"seq {sp.seq} {age * 1e3:.0f} ms late")
             self._newest = sp
+            self._newest_due_s = r - max(0.0, age)
             self.accepted += 1
             self.t_last_arrival_s = t
             self._arrivals.append((t, sp.seq))
@@ -117,16 +123,15 @@ class RemoteOperatorInput:
     def sample(self, t_s: float) -> OperatorSample | None:
         """The newest set-point once (None: nothing newer); ``t_s`` on the drive's clock."""
         with self._lock:
-            sp = self._newest
-            A = self.estimator.transit_min_s
-        if self.drive is not None and A is not None:
-            self.drive.dead_man.clock_offset_s = A - self.drive.t0_s
+            sp, due = self._newest, self._newest_due_s
+        if self.drive is not None:
+            self.drive.dead_man.clock_offset_s = -self.drive.t0_s
         if sp is None or sp.seq <= self.handed_seq:
             return None
         self.handed_seq = sp.seq
         self._handed_count += 1
         return OperatorSample(np.array(sp.v_world_m_s, dtype=float), bool(sp.enabled),
-                              float(sp.t_send_s), self._handed_count)
+                              float(due), self._handed_count)
 
     def newest_age_ms(self, t_now_s: float) -> float | None:
         """The newest set-point's age over the fastest delivery, ms (None before any)."""

@@ -10,11 +10,12 @@ Per cycle of period T (both robots share it), at server time t:
     follower: answer(datagram, t) -> the emulated follower (pointing at the leader's point)
 
 Paced, cycle k runs at t0 + kT on the wall clock, or at once when it comes late (caught up).
-Everything in the cell runs on the robots' clock t0 + kT (:meth:`SimulatedCell.robot_clock`):
-the sessions (their datagrams come every T, also while this loop catches up) and the remote
-input, which stamps each set-point's arrival with it, so that the dead-man's timeout and the
-stop distance are both in the robots' time even when this process is starved of CPU (on a
-shared machine the loop may fall behind the wall clock: ``late_cycles`` and ``max_lag_s``).
+The cell's control runs on the robots' clock t0 + kT (:meth:`SimulatedCell.robot_clock`): the
+sessions (their datagrams come every T, also while this loop catches up) and the remote input's
+time since a set-point arrived (its lateness at arrival is judged on the wall clock: the
+network's), so that the dead-man's timeout and the stop distance are both in the robots' time
+even when this process is starved of CPU (on a shared machine the loop may fall behind the
+wall clock: ``late_cycles`` and ``max_lag_s``).
 The emulated robots' traces give the figures.
 """
 

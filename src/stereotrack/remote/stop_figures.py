@@ -2,13 +2,21 @@
 
 A stop at t_stop (the dead-man's record) whose last on-time set-point was due at
 t_cut = t_stop - t_dm (a stale stop: the newest set-point became older than the timeout t_dm;
-for a release the same window is taken, which only widens the bound). The leader's tool speed
-v0 and joint speeds qdot at t_cut give the bound of :mod:`stereotrack.cell.dry_run`:
+for a release the same window is taken, which only widens the bound). Until the hold reaches
+the robot, t_r = t_dm + 2T + tau after t_cut, the leader may still go where the last set-point
+leads, its speed growing from v0 (at t_cut) by at most the dead-man's set-point acceleration
+a_sp up to the top speed v_max; then the safety layer brakes each joint from its speed qdot_i
+at t_stop within its acceleration bound a_i:
 
-    d_bound = v0 (t_dm + 2T + tau) + sum_i |Jv_i| qdot_i^2 / (2 a_i)
+    d_bound = d_reach(v0, a_sp, v_max, t_r) + sum_i |Jv_i| qdot_i^2 / (2 a_i)
+    d_reach = v0 t_r + a_sp t_r^2 / 2          (v0 + a_sp t_r <= v_max; else the speed stays
+                                                at v_max once reached)
 
-and the distance is the tool's path length from t_cut until its speed stays below 1 mm/s, or
-until the leader follows again (a set-point came back before rest), whichever is first.
+With the speed steady over the window (v0 = v_stop) this is the bound of the dry run
+(:mod:`stereotrack.cell.dry_run`: its cut comes at the fastest moment); a stop soon after the
+leader set off again (accelerating) needs the a_sp term. The distance is the tool's path
+length from t_cut until its speed stays below 1 mm/s, or until the leader follows again (a
+set-point came back before rest), whichever is first.
 """
 
 from __future__ import annotations
@@ -43,11 +51,23 @@ class StopFigure:
         return {**asdict(self), "within_bound": self.within_bound}
 
 
+def reach_m(v0: float, accel: float, v_max: float, t: float) -> float:
+    """Distance in t from speed v0 gaining at most ``accel`` up to ``v_max`` (docstring)."""
+    if v0 >= v_max or accel <= 0:
+        return v0 * t
+    t1 = (v_max - v0) / accel
+    if t1 >= t:
+        return v0 * t + 0.5 * accel * t * t
+    return v0 * t1 + 0.5 * accel * t1 * t1 + v_max * (t - t1)
+
+
 def stop_figures(cell: Any, leader_robot: Any, trace: np.ndarray, stops: list[Any],
                  resumes_s: list[float]) -> list[StopFigure]:
     """Args: trace: the emulated leader's (t, q_actual, q_command) rows; stops: the dead-man's
     :class:`~stereotrack.cell.dead_man.StopEvent` (times on the trace's clock); resumes_s: when
     the leader followed again."""
+    from stereotrack.cell.assemble import OPERATOR_ACCEL_M_S2
+
     n = leader_robot.n_joints
     t, q, q_cmd = trace[:, 0], trace[:, 1:1 + n], trace[:, 1 + n:1 + 2 * n]
     if t.size < 3:
@@ -60,17 +80,19 @@ def stop_figures(cell: Any, leader_robot: Any, trace: np.ndarray, stops: list[An
     t_dm = cell.operator.dead_man_s
     T = cell.leader.period_s
     a = cell.leader.accel_per_s * leader_robot.speed_limit_rad_s
+    v_max = cell.operator.max_speed_m_s
     out = []
     for ev in stops:
         t_cut = max(float(t[0]), ev.t_s - t_dm)
         k_cut = min(int(np.searchsorted(t, t_cut)), speed.size - 1)
         k0 = max(0, k_cut - 1)
         v0 = float(speed[k0])
-        qdot = (q_cmd[k_cut] - q_cmd[k0]) / dt[k0] if k_cut > k0 else np.zeros(n)
-        J = leader_robot.camera_state(q_cmd[k_cut]).J_world[:3]
+        k_stop = min(int(np.searchsorted(t, ev.t_s)), speed.size - 1)
+        ks0 = max(0, k_stop - 1)
+        qdot = (q_cmd[k_stop] - q_cmd[ks0]) / dt[ks0] if k_stop > ks0 else np.zeros(n)
+        J = leader_robot.camera_state(q_cmd[k_stop]).J_world[:3]
         braking = float(np.sum(np.linalg.norm(J, axis=0) * qdot**2 / (2.0 * a)))
-        bound = v0 * (t_dm + 2 * T + SERVO_LAG_S) + braking
-        k_stop = int(np.searchsorted(t, ev.t_s))
+        bound = reach_m(v0, OPERATOR_ACCEL_M_S2, v_max, t_dm + 2 * T + SERVO_LAG_S) + braking
         moving = speed[k_stop:] >= _STOPPED_M_S
         rest = np.nonzero(~moving)[0]
         k_rest = k_stop + int(rest[0]) if rest.size else speed.size
