@@ -18,7 +18,8 @@ from stereotrack.remote.relay import LinkEmulator, LinkSettings
 def _exchange(settings, n=150, period_s=0.005, reply=False):
     """Send n numbered datagrams station -> cell through the relay (the cell echoes them with
     ``reply``); returns [(k, t_sent since the relay's start, t_received - t_sent)] at the cell
-    (or back at the station) and the relay's counters."""
+    (or back at the station), the relay's counters and every datagram's send time (since the
+    relay's start: a loaded machine sends fewer than n / period_s a second)."""
     cell = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     cell.bind(("127.0.0.1", 0))
     station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -50,9 +51,12 @@ def _exchange(settings, n=150, period_s=0.005, reply=False):
         threading.Thread(target=echo, daemon=True).start()
     th = threading.Thread(target=receive, daemon=True)
     th.start()
+    sent = []
     with LinkEmulator(cell.getsockname(), settings) as relay:
         for k in range(n):
-            station.sendto(struct.pack(">Id", k, time.monotonic()), relay.address)
+            t = time.monotonic()
+            station.sendto(struct.pack(">Id", k, t), relay.address)
+            sent.append(t - relay.t0_s)
             time.sleep(period_s)
         time.sleep(0.3 + 2 * settings.delay_s + settings.jitter_s)
         done.set()
@@ -61,11 +65,11 @@ def _exchange(settings, n=150, period_s=0.005, reply=False):
         got = [(k, t - relay.t0_s, d) for k, t, d in got]
     cell.close()
     station.close()
-    return got, counters
+    return got, counters, np.array(sent)
 
 
 def test_delay_and_jitter_keep_the_order():
-    got, c = _exchange(LinkSettings(delay_s=0.05, jitter_s=0.01))
+    got, c, _ = _exchange(LinkSettings(delay_s=0.05, jitter_s=0.01))
     k = [g[0] for g in got]
     delay = np.array([g[2] for g in got])
     assert k == sorted(k) and len(k) == 150
@@ -74,25 +78,29 @@ def test_delay_and_jitter_keep_the_order():
 
 
 def test_loss_cut_and_duplicates_are_counted():
-    got, c = _exchange(LinkSettings(loss=0.2, cuts=((0.3, 0.2),), duplicate=0.1, seed=2),
-                       n=250)
+    got, c, sent = _exchange(LinkSettings(loss=0.2, cuts=((0.3, 0.2),), duplicate=0.1, seed=2),
+                             n=250)
     k = np.array([g[0] for g in got])
     t_sent = np.array([g[1] for g in got])
-    assert c.cut["up"] > 25 and not np.any((t_sent > 0.301) & (t_sent < 0.499))
+    in_cut = int(np.sum((sent >= 0.3) & (sent < 0.5)))
+    assert in_cut >= 5 and abs(c.cut["up"] - in_cut) <= 2  # edges: admitted a little later
+    assert not np.any((t_sent > 0.301) & (t_sent < 0.499))
     assert 0.1 < c.lost["up"] / c.received["up"] < 0.3
     assert c.duplicated["up"] > 10 and len(k) > len(set(k.tolist()))
 
 
 def test_a_freeze_holds_then_floods():
-    got, c = _exchange(LinkSettings(delay_s=0.01, freezes=((0.2, 0.3),)), n=120)
+    got, c, sent = _exchange(LinkSettings(delay_s=0.01, freezes=((0.2, 0.3),)), n=120)
     held = [(t, d) for _, t, d in got if 0.2 <= t < 0.5]
-    assert abs(c.held["up"] - len(held)) <= 2 and len(held) >= 30  # edges: admitted later
+    in_freeze = int(np.sum((sent >= 0.2) & (sent < 0.5)))
+    assert in_freeze >= 5 and abs(c.held["up"] - in_freeze) <= 2  # edges: admitted later
+    assert len(held) == c.held["up"] or abs(len(held) - c.held["up"]) <= 2
     thaw = np.array([t + d for t, d in held if t < 0.49])  # arrival, since the relay's start
     assert np.all(thaw >= 0.5 + 0.01 - 1e-3) and np.ptp(thaw) < 0.1  # together at the thaw
 
 
 def test_the_way_back_goes_through_the_relay_too():
-    got, c = _exchange(LinkSettings(delay_s=0.03), n=50, reply=True)
+    got, c, _ = _exchange(LinkSettings(delay_s=0.03), n=50, reply=True)
     rtt = np.array([g[2] for g in got])
     assert len(got) == 50 and np.min(rtt) >= 0.059
     assert c.delivered["down"] == 50
