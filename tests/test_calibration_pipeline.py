@@ -149,3 +149,10 @@ def test_cli_bad_input_one_line(tmp_path, capsys) -> None:  # noqa: ANN001
     assert main(["cell", "calibrate"]) == 2
     err = capsys.readouterr().err
     assert "--images" in err
+
+
+def test_live_drive_keeps_the_marker_in_view(cell) -> None:  # noqa: ANN001
+    s = simulate_calibration(cell, seed=2, n_images=6, pointing=False, live=True)
+    assert s.live is not None and s.live.in_view_share == 1.0
+    assert [f.name for f in s.live.frames] == [f"live_{i:03d}" for i in range(6)]
+    assert s.images_used == 6 and s.base_error_mm < 5.0 and s.camera_error_deg < 0.3

@@ -59,6 +59,9 @@ class SimulatedCalibration:
     """theta_error^T Sigma^-1 theta_error (chi^2, 12 degrees of freedom, if the model holds)."""
     T_fbase_lbase_true: np.ndarray
     T_flange_optical_true: np.ndarray
+    live: Any = None
+    """The live drive (:class:`stereotrack.calibration.live.LiveDrive`), None when the poses
+    were placed."""
 
     def to_dict(self) -> dict[str, Any]:
         s = self.calibration.solution
@@ -77,6 +80,9 @@ class SimulatedCalibration:
             "reprojection_rms_px": s.rms_px, "sigma_px": s.uncertainty.sigma_px,
             "mahalanobis2": self.mahalanobis2, "start": s.start, "condition": s.condition,
             "outliers_dropped": [r.name for r in s.residuals if not r.used],
+            "live": None if self.live is None else {
+                "duration_s": self.live.duration_s, "in_view_share": self.live.in_view_share,
+                "max_aim_error_deg": self.live.max_reach_error_deg},
         }
 
 
@@ -106,9 +112,12 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
                          intensity_noise: float = 0.0, intrinsic_error: float = 0.0,
                          errors: DrawnErrors | None = None, pointing: bool = True,
                          tracking_duration_s: float | None = None,
-                         save_images: Path | None = None) -> SimulatedCalibration:
+                         save_images: Path | None = None, live: bool = False
+                         ) -> SimulatedCalibration:
     """Module docstring. ``pointing=False`` skips the tracking runs (their fields None);
-    ``save_images`` keeps the pictures and joints there (:mod:`stereotrack.calibration.dataset`).
+    ``save_images`` keeps the pictures and joints there (:mod:`stereotrack.calibration.dataset`);
+    ``live`` drives both robots from their start poses through the planned ones and takes the
+    pictures at rest (:mod:`stereotrack.calibration.live`) instead of placing them there.
     """
     from stereotrack.cell import default_cell_file
 
@@ -135,8 +144,19 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
                             cy_px=true_intr.cy_px + 100 * intrinsic_error)
     renderer = MarkerImageRenderer(true_f, true_l, cell.marker, true_intr,
                                    ImageDefects(noise_px, blur_px, intensity_noise), seed)
-    frames = [Frame(f"sim_{i:03d}", renderer.render(p.q_follower_rad, p.q_leader_rad).image,
-                    p.q_follower_rad, p.q_leader_rad) for i, p in enumerate(poses)]
+    drive = None
+    if live:
+        from stereotrack.calibration.live import drive_poses
+
+        drive = drive_poses(poses, believed_f, believed_l, cell.marker, cell.intrinsics,
+                            renderer, np.radians(cell.follower.start_deg),
+                            np.radians(cell.leader.start_deg),
+                            speed_fraction=cell.leader.speed_fraction)
+        frames = list(drive.frames)
+    else:
+        frames = [Frame(f"sim_{i:03d}", renderer.render(p.q_follower_rad,
+                                                        p.q_leader_rad).image,
+                        p.q_follower_rad, p.q_leader_rad) for i, p in enumerate(poses)]
     if save_images is not None:
         from stereotrack.calibration.dataset import write_dataset
 
@@ -158,5 +178,5 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
         1e3 * float(np.linalg.norm(Z[:3, 3] - Z_true[:3, 3])),
         math.degrees(rotation_angle_rad(Z[:3, :3], Z_true[:3, :3])),
         sol.images_used, n_images, before, after, theta,
-        sol.uncertainty.mahalanobis2(theta), X_true, Z_true)
+        sol.uncertainty.mahalanobis2(theta), X_true, Z_true, drive)
 

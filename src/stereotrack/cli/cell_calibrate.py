@@ -28,12 +28,17 @@ def register_calibrate(cell: argparse._SubParsersAction) -> None:
                       help="on the simulated cell with drawn errors (base 2 cm and 2 deg off, "
                       "camera 5 mm and 1 deg off, in seeded random directions); --images N "
                       "is then the number of pictures (default 20)")
+    c.add_argument("--live", action="store_true",
+                   help="drive the simulated cell (the drawn errors of --simulate as its "
+                   "truth): the leader through the planned poses, the follower keeping the "
+                   "marker in view under its pointing controller, a picture at each pose at "
+                   "rest (the simulator's robots in process, not the RSI emulators)")
     c.add_argument("--images", default=None, metavar="DIR|N",
                    help="a folder of pictures with both robots' joints (NAME.png + NAME.json, "
                    "or joints.csv; see stereotrack.calibration.dataset); with --simulate: how "
                    "many pictures (default 20)")
     c.add_argument("--seed", type=int, default=0, help="the drawn errors', poses' and noise's "
-                   "seed (--simulate)")
+                   "seed (--simulate, --live)")
     c.add_argument("--noise-px", type=float, default=0.5, metavar="PX",
                    help="corner noise of the simulated pictures (default 0.5 px)")
     c.add_argument("--blur-px", type=float, default=0.0, metavar="PX",
@@ -82,6 +87,8 @@ def _check(args: argparse.Namespace) -> None:
     d = args.tracking_duration_s
     if d is not None and not (math.isfinite(d) and 0.0 <= d <= 600.0):
         raise InvalidInputError("--tracking-duration-s", "0..600 s", f"{d}")
+    if args.live:
+        args.simulate = True
     if not args.simulate and args.images is None:
         raise InvalidInputError("--images", "a folder of pictures (or --simulate)", "nothing")
 
@@ -106,7 +113,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             cell, seed=args.seed, n_images=_count(args.images), noise_px=args.noise_px,
             blur_px=args.blur_px, intensity_noise=args.intensity_noise,
             intrinsic_error=args.intrinsic_error, pointing=d != 0.0,
-            tracking_duration_s=d or None, save_images=args.save_images)
+            tracking_duration_s=d or None, save_images=args.save_images, live=args.live)
         calibration = simulated.calibration
     else:
         from stereotrack.calibration.dataset import read_dataset

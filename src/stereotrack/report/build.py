@@ -29,6 +29,7 @@ SECTIONS: tuple[str, ...] = (
     "surface",
     "collision",
     "mink_compare",
+    "calibration",
 )
 """Section modules of stereotrack.report, in report order (each has ``run(out_dir, size)``)."""
 
