@@ -79,7 +79,10 @@ class SimulatedCalibration:
             else self.pointing_after.total_max_deg,
             "reprojection_rms_px": s.rms_px, "sigma_px": s.uncertainty.sigma_px,
             "mahalanobis2": self.mahalanobis2, "start": s.start, "condition": s.condition,
-            "outliers_dropped": [r.name for r in s.residuals if not r.used],
+            "outliers_dropped": [r.name for r in s.residuals
+                                 if not r.used and r.reason.startswith("outlier")],
+            "not_found": [r.name for r in s.residuals
+                          if not r.used and not r.reason.startswith("outlier")],
             "live": None if self.live is None else {
                 "duration_s": self.live.duration_s, "in_view_share": self.live.in_view_share,
                 "max_aim_error_deg": self.live.max_reach_error_deg},
