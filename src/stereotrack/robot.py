@@ -11,15 +11,21 @@ Conventions (used throughout the package):
 
 The camera frame is either a frame of the URDF (``camera_frame="tool0"``) or a fixed transform
 from a link (``camera_link="link_6", T_link_camera=...``: the hand-eye calibration).
+
+Joints that are not part of the arm (a gripper's fingers) are locked by name
+(``locked_joints={"panda_finger_joint1": 0.0}``, values in the joint's own unit: rad or m): the
+model is Pinocchio's reduced model with those joints fixed, so ``q_rad`` holds the arm's joints
+only.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import os
 import sys
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
@@ -32,7 +38,7 @@ from stereotrack.errors import InvalidInputError, JointLimitError, UnknownNameEr
 
 log = logging.getLogger(__name__)
 
-__all__ = ["KNOWN_ROBOTS", "CameraState", "Robot", "load_robot"]
+__all__ = ["KNOWN_ROBOTS", "CameraState", "Robot", "joint_reach_m", "load_robot"]
 
 KNOWN_ROBOTS: dict[str, str] = {"kr16_2": "kr16_2.urdf"}
 """Robots shipped with the package: name -> URDF file in ``stereotrack/robots``."""
@@ -197,8 +203,12 @@ def load_robot(
     camera_link: str | None = None,
     T_link_camera: np.ndarray | None = None,
     T_world_base: np.ndarray | None = None,
+    locked_joints: Mapping[str, float] | None = None,
 ) -> Robot:
-    """Load a shipped robot by name (see KNOWN_ROBOTS) or any serial arm from a URDF path."""
+    """Load a shipped robot by name (see KNOWN_ROBOTS) or any serial arm from a URDF path.
+
+    ``locked_joints`` (name -> value in rad or m) are fixed at those values (see the module
+    docstring); a name that is not a joint of the model is an UnknownNameError."""
     key = str(name_or_urdf)
     if key in KNOWN_ROBOTS:
         urdf = resources.files("stereotrack") / "robots" / KNOWN_ROBOTS[key]
@@ -207,6 +217,10 @@ def load_robot(
         label = key
     else:
         path = Path(key)
+        looks_like_path = path.suffix != "" or "/" in key or os.sep in key
+        if looks_like_path and not path.is_file():
+            raise InvalidInputError("robot", "a robot name or an existing .urdf file",
+                                    f"{key} (no such file)")
         if not path.suffix == ".urdf" or not path.is_file():
             raise UnknownNameError("robot (name or .urdf file)", key, sorted(KNOWN_ROBOTS))
         _check_urdf_xml(path)
@@ -223,8 +237,50 @@ def load_robot(
                                     f"{path}: {failure}" + (f" ({said})" if said else "")
                                     ) from None
         label = path.stem
+    if locked_joints:
+        model = _locked(model, locked_joints)
     return Robot(model, camera_frame, camera_link=camera_link, T_link_camera=T_link_camera,
                  T_world_base=T_world_base, name=label)
+
+
+def _locked(model: pin.Model, locked_joints: Mapping[str, float]) -> pin.Model:
+    """Pinocchio's reduced model with the named joints fixed at the given values."""
+    names = [str(n) for n in model.names[1:]]
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locked_joints.items():
+        if name not in names:
+            raise UnknownNameError("joint to lock", name, names)
+        jid = int(model.getJointId(name))
+        joint = model.joints[jid]
+        if joint.nq != 1:
+            raise InvalidInputError("locked joint", "a joint with one position value",
+                                    f"{name!r} ({joint.shortname()})")
+        lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+        if not (math.isfinite(value) and lo - 1e-9 <= value <= hi + 1e-9):
+            raise InvalidInputError(f"locked joint {name}", f"a value in [{lo:g}, {hi:g}]",
+                                    f"{value}")
+        q_ref[joint.idx_q] = value
+        ids.append(jid)
+    return pin.buildReducedModel(model, ids, q_ref)
+
+
+def joint_reach_m(robot: Robot) -> float:
+    """An upper bound of the camera's distance from the base: the sum of the joint offsets
+    along the chain from the base to the camera, plus the camera's offset (m)."""
+    model = robot.model
+    frame = model.frames[robot._frame_id]
+    reach = float(np.linalg.norm(frame.placement.translation))
+    j = int(frame.parentJoint)
+    while j > 0:
+        reach += float(np.linalg.norm(model.jointPlacements[j].translation))
+        joint = model.joints[j]
+        if joint.shortname().startswith("JointModelP"):  # prismatic: its stroke too
+            i = joint.idx_q
+            reach += float(max(abs(model.lowerPositionLimit[i]),
+                               abs(model.upperPositionLimit[i])))
+        j = int(model.parents[j])
+    return reach
 
 
 @contextmanager

@@ -211,6 +211,7 @@ def find_singular_configurations(
         raise InvalidInputError("n_samples, grid", ">= 1 and >= 3", f"{n_samples}, {grid}")
     rng = np.random.default_rng(seed)
     found: list[SingularConfiguration] = []
+    seen = np.empty((64, 6))  # found[i].q_rad in rows 0..len(found)-1: one array compare a test
     det = lambda q: _det(robot, q)  # noqa: E731
     for _ in range(n_samples):
         q0 = rng.uniform(robot.lower_rad, robot.upper_rad)
@@ -222,10 +223,14 @@ def find_singular_configurations(
                     candidates = _continue_along_singular_set(robot, q_s, j, grid,
                                                               orthogonality_tol)
                 for q in candidates:
-                    if any(np.allclose(q, f.q_rad, rtol=0.0, atol=1e-9) for f in found):
+                    rows = seen[:len(found)]
+                    if bool(np.any(np.all(np.abs(rows - q) <= 1e-9, axis=1))):
                         continue
                     r = _result(robot, q, orthogonality_tol)
                     if r is not None:
+                        if len(found) == seen.shape[0]:
+                            seen = np.vstack([seen, np.empty_like(seen)])
+                        seen[len(found)] = q
                         found.append(r)
                         if max_results is not None and len(found) >= max_results:
                             return found

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from stereotrack.cli.robot_arguments import add_robot_arguments
+
 __all__ = ["register"]
 
 
@@ -12,20 +14,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fk", help="camera pose (forward kinematics) for joint values in degrees",
                        description="Print the camera frame's pose in the robot's base frame.")
     p.add_argument("--q-deg", type=float, nargs="+", required=True, metavar="A",
-                   help="joint values A1..An in degrees")
-    p.add_argument("--robot", default="kr16_2", help="robot name or URDF path (default kr16_2)")
-    p.add_argument("--camera-frame", default="tool0", help="camera frame name (default tool0)")
+                   help="joint values A1..An in degrees, one per joint of the robot")
+    add_robot_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
+    from stereotrack.cli.robot_arguments import joints_deg_to_rad, robot_from_args
 
-    from stereotrack.robot import load_robot
-
-    robot = load_robot(args.robot, camera_frame=args.camera_frame)
-    q = robot.check_joints(np.radians(np.asarray(args.q_deg, dtype=float)), "--q-deg")
+    robot = robot_from_args(args)
+    q = joints_deg_to_rad(robot, args.q_deg, "--q-deg")
     x, R = robot.camera_pose(q)
     if args.json:
         print(json.dumps({"position_m": x.tolist(), "rotation": R.tolist()}))

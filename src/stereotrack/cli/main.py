@@ -3,7 +3,9 @@
 Each command lives in its own module of this package with ``register(subparsers)`` (cheap: no
 heavy imports, so ``stereotrack --help`` starts fast) and sets ``func`` to a handler taking the
 parsed arguments and returning an exit status. Errors in the user's input (the package's own
-exceptions) print one line and exit with status 2, without a traceback.
+exceptions, and argparse's usage errors) print one line and exit with status 2, without a
+traceback or the usage block (``--help`` prints that). A closed standard output (``| head``)
+ends the command quietly with status 141 (128 + SIGPIPE, as a Unix tool killed by the signal).
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "OneLineParser", "build_parser", "main"]
 
 COMMANDS: tuple[str, ...] = (
     "demo",
@@ -35,10 +38,20 @@ COMMANDS: tuple[str, ...] = (
 """Command modules, in the order ``--help`` lists them."""
 
 EXIT_USAGE = 2
+EXIT_BROKEN_PIPE = 141
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse's parser with usage errors in one line (the usage block stays for --help).
+
+    Sub-commands' parsers are of the same class (argparse makes them with ``type(parent)``)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="stereotrack",
         description="Keep a robot-held camera pointed at a moving point (stereographic task, "
         "pseudoinverse redundancy resolution).",
@@ -59,13 +72,28 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     command = " ".join(filter(None, (args.command, getattr(args, "rsi_command", None))))
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe raises here, inside the handler, not at exit
+        return status
     except StereotrackError as exc:
         print(f"stereotrack {command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"stereotrack {command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's flush at exit does not raise again on
+    the closed pipe (the recipe of Python's signal module documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

@@ -64,8 +64,9 @@ def recording(args: argparse.Namespace, command: str, config: Any = None,
               f"{report.cpu_s:.1f} s of CPU)", file=sys.stderr)
 
 
-def record_simulation(args: argparse.Namespace, result: Any, summary: Any) -> None:
-    """``simulate --record``: the finished run into the file."""
+def record_simulation(args: argparse.Namespace, result: Any, summary: Any,
+                      cell: Any = None) -> None:
+    """``simulate --record``: the finished run (in ``cell``, default the paper's) into the file."""
     import sys
 
     check_extra()
@@ -73,7 +74,7 @@ def record_simulation(args: argparse.Namespace, result: Any, summary: Any) -> No
     from stereotrack.recording.simulation import write_simulation
 
     Recorder(args.record)  # the path's checks
-    report = write_simulation(args.record, result, summary=summary,
+    report = write_simulation(args.record, result, cell, summary=summary,
                               options=recorder_options(args))
     print(f"recorded {sum(report.counts.values())} messages to {args.record}", file=sys.stderr)
 

@@ -9,8 +9,9 @@ from pathlib import Path
 
 from stereotrack.cli.arguments import output_dir, seed, tcp_port
 from stereotrack.cli.record_option import add_record_argument, record_simulation
+from stereotrack.cli.robot_arguments import add_robot_arguments
 
-__all__ = ["add_sim_arguments", "config_from_args", "register"]
+__all__ = ["add_sim_arguments", "cell_from_args", "config_from_args", "register"]
 
 PROGRESS_FROM_CYCLES = 20000
 """Runs with at least this many control cycles report progress on stderr."""
@@ -28,8 +29,9 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-mm", type=float, default=0.0, help="measurement noise, 1 sigma")
     p.add_argument("--duration-s", type=float, default=None, help="default: the scenario's")
     p.add_argument("--seed", type=seed, default=0, help="seed of the leader motion and noise")
-    p.add_argument("--q0-deg", type=float, nargs="+", default=None, metavar="A",
-                   help="follower start joints in degrees")
+    p.add_argument("--q0-deg", "--q-deg", type=float, nargs="+", default=None, metavar="A",
+                   help="follower start joints in degrees, one per joint (default: the "
+                   "scenario's for the KR 16-2, mid-range for another robot)")
     p.add_argument("--target-m", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="static target in the follower's base frame (static scenario)")
     p.add_argument("--leader-speed", type=float, default=0.5, metavar="M/S",
@@ -39,6 +41,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
                    "(oracle), or an installed estimator")
     p.add_argument("--avoid", choices=("on", "off"), default="off",
                    help="collision avoidance against the leader and the cell (default off)")
+    add_robot_arguments(p, role="follower")
 
 
 def config_from_args(args: argparse.Namespace):  # noqa: ANN201
@@ -53,6 +56,20 @@ def config_from_args(args: argparse.Namespace):  # noqa: ANN201
         estimator=args.estimator, leader_speed_m_s=args.leader_speed,
         avoid=args.avoid == "on",
     )
+
+
+def cell_from_args(args: argparse.Namespace):  # noqa: ANN201
+    """The cell of the run: the follower the robot options name (the KR 16-2 by default), the
+    leader on the gantry where the scenario puts it."""
+    from stereotrack.cli.robot_arguments import joints_deg_to_rad, robot_from_args
+    from stereotrack.robot import load_robot
+    from stereotrack.sim.cell import DEFAULT_LEADER_BASE_M, Cell, gantry_pose
+    from stereotrack.sim.scenarios import scenario_defaults
+
+    base = scenario_defaults(args.scenario).leader_base_m or DEFAULT_LEADER_BASE_M
+    follower = robot_from_args(args)
+    joints_deg_to_rad(follower, args.q0_deg, "--q0-deg")  # the count and range, named
+    return Cell(follower, load_robot("kr16_2", T_world_base=gantry_pose(base)))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -81,47 +98,90 @@ def run(args: argparse.Namespace) -> int:
     from stereotrack.sim import simulate, summarize
 
     config = config_from_args(args)
+    cell = cell_from_args(args)
     if args.out is not None:
         output_dir(args.out, "--out")
     cycles = (config.duration_s or 0.0) / config.period_s
-    result = simulate(config, progress=_progress if cycles >= PROGRESS_FROM_CYCLES else None)
+    result = simulate(config, cell,
+                      progress=_progress if cycles >= PROGRESS_FROM_CYCLES else None)
     summary = summarize(result)
     if args.out is not None:
-        write_outputs(result, summary, args.out)
+        write_outputs(result, summary, args.out, settings=settings_of(args))
     if args.record is not None:
-        record_simulation(args, result, summary)
+        record_simulation(args, result, summary, cell)
+    for line in summary.warnings:
+        print(f"stereotrack simulate: warning: {line}", file=sys.stderr)
     if args.json:
         print(json.dumps(summary.to_dict()))
     else:
-        for key, value in summary.to_dict().items():
-            print(f"{key:28s} {value if not isinstance(value, float) else f'{value:.6g}'}")
+        print_summary(summary.to_dict())
     if args.view:
-        _view(result, args)
+        _view(result, cell, args)
     return 0
 
 
-def _view(result, args: argparse.Namespace) -> None:  # noqa: ANN001
-    from stereotrack.sim import paper_cell
-    from stereotrack.sim.scenarios import scenario_defaults
+def print_summary(values: dict[str, object]) -> None:
+    """Key-value lines: floats to 6 significant digits, None as '-', lists joined."""
+    for key, value in values.items():
+        if value is None:
+            text = "-"
+        elif isinstance(value, float):
+            text = f"{value:.6g}"
+        elif isinstance(value, (list, tuple)):
+            text = "; ".join(str(v) for v in value) if value else "none"
+        else:
+            text = str(value)
+        print(f"{key:28s} {text}")
+
+
+def settings_of(args: argparse.Namespace) -> dict[str, object]:
+    """The run's settings as given (the simulator's options and the robot's), for summary.json."""
+    names = ("scenario", "task", "gain", "period_ms", "delay_ms", "noise_mm", "duration_s",
+             "seed", "q0_deg", "target_m", "leader_speed", "estimator", "avoid", "robot",
+             "camera_frame", "camera_link", "camera_xyz_rpy", "lock_joints")
+    out: dict[str, object] = {}
+    for name in names:
+        value = getattr(args, name, None)
+        out[name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def _view(result, cell, args: argparse.Namespace) -> None:  # noqa: ANN001
     from stereotrack.view import serve_run
 
-    base = scenario_defaults(result.config.scenario).leader_base_m
-    cell = paper_cell() if base is None else paper_cell(leader_base_m=base)
     serve_run(result, cell=cell, port=args.port, open_browser=not args.no_browser,
               max_wall_s=args.view_seconds,
               announce=lambda url: print(f"stereotrack simulate: viewer at {url} (Ctrl-C stops)",
                                          file=sys.stderr, flush=True))
 
 
-def write_outputs(result, summary, out: Path) -> None:  # noqa: ANN001
+def write_outputs(result, summary, out: Path,  # noqa: ANN001
+                  settings: dict[str, object] | None = None) -> None:
+    """run.csv, summary.json (the summary, and the run's settings under "settings"), plots."""
     from stereotrack.sim.plots import plot_angle_error, plot_tracking
     from stereotrack.sim.record import write_csv
 
     out.mkdir(parents=True, exist_ok=True)
     cfg = result.config
     write_csv(result, out / "run.csv")
-    (out / "summary.json").write_text(json.dumps(summary.to_dict(), indent=2) + "\n")
+    document = {**summary.to_dict(), "settings": settings if settings is not None
+                else _config_settings(cfg)}
+    (out / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
     plot_angle_error([result], [cfg.task], out / "angle_error.png",
                      title=f"{cfg.scenario}: angle error")
     if cfg.scenario == "tracking":
         plot_tracking(result, out / "tracking.png", title=f"tracking, task {cfg.task}")
+
+
+def _config_settings(config) -> dict[str, object]:  # noqa: ANN001
+    """A SimConfig's plain fields (for callers without the command line's arguments)."""
+    from dataclasses import fields
+
+    out: dict[str, object] = {}
+    for f in fields(config):
+        value = getattr(config, f.name)
+        if isinstance(value, (int, float, str, bool, type(None))):
+            out[f.name] = value
+        elif isinstance(value, tuple) and all(isinstance(v, (int, float)) for v in value):
+            out[f.name] = list(value)
+    return out

@@ -17,6 +17,7 @@ import math
 from typing import TYPE_CHECKING
 
 from stereotrack.cli.arguments import seed
+from stereotrack.cli.robot_arguments import add_robot_arguments
 
 if TYPE_CHECKING:
     from stereotrack.robot import Robot
@@ -31,12 +32,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "left null vector [nu1; nu2] has nu1 orthogonal to nu2, the unique view point p_s "
         "(eq 26) at which the stereographic task Jacobian loses rank. World = robot base.")
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--q-deg", type=float, nargs=6, metavar="A",
-                      help="joint values A1..A6 in degrees")
+    what.add_argument("--q-deg", type=float, nargs="+", metavar="A",
+                      help="joint values in degrees, one per joint of the robot")
     what.add_argument("--search", type=int, metavar="N",
                       help="search N seeded random configurations and list what is found")
     p.add_argument("--seed", type=seed, default=0, help="seed of --search (default 0)")
-    p.add_argument("--robot", default="kr16_2", help="robot name or URDF path (default kr16_2)")
+    add_robot_arguments(p)
     p.add_argument("--rank-tol", type=float, default=None,
                    help="relative singular-value tolerance for rank J (default 1e-8)")
     p.add_argument("--orthogonality-tol", type=float, default=None,
@@ -53,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from stereotrack.analysis import singularity as sing
+    from stereotrack.cli.robot_arguments import joints_deg_to_rad, robot_from_args
     from stereotrack.errors import InvalidInputError
-    from stereotrack.robot import load_robot
 
     rank_tol = sing.DEFAULT_RANK_TOL if args.rank_tol is None else args.rank_tol
     orth_tol = (sing.DEFAULT_ORTHOGONALITY_TOL if args.orthogonality_tol is None
@@ -62,10 +63,10 @@ def run(args: argparse.Namespace) -> int:
     for name, value in (("--rank-tol", rank_tol), ("--orthogonality-tol", orth_tol)):
         if not (math.isfinite(value) and 0.0 < value < 1.0):
             raise InvalidInputError(name, "a value in (0, 1)", f"{value}")
-    robot = load_robot(args.robot)
+    robot = robot_from_args(args)
     if args.search is not None:
         return _run_search(args, robot, orth_tol)
-    q = robot.check_joints(np.radians(np.asarray(args.q_deg, dtype=float)), "--q-deg")
+    q = joints_deg_to_rad(robot, args.q_deg, "--q-deg")
     sv = sing.singular_view_point(robot, q, rank_tol=rank_tol, orthogonality_tol=orth_tol)
     sigma = None
     if sv.view_point_m is not None:
@@ -114,6 +115,7 @@ def _run_search(args: argparse.Namespace, robot: Robot, orth_tol: float) -> int:
     if args.json:
         print(json.dumps(rows))
         return 0
+    _print_summary(rows, args.search)
     for r in rows:
         q = " ".join(f"{v:9.4f}" for v in r["q_deg"])
         p = " ".join(f"{v: .4f}" for v in r["view_point_m"])
@@ -121,3 +123,21 @@ def _run_search(args: argparse.Namespace, robot: Robot, orth_tol: float) -> int:
         s_text = "undefined (behind)" if s is None else f"{s:.2e}"
         print(f"{r['kind']:16s} q [deg] {q}  p_s [m] {p}  sigma_min {s_text}")
     return 0
+
+
+def _print_summary(rows: list[dict], samples: int) -> None:
+    """One line per kind first (count, distance of p_s, where it lies), then the rows."""
+    kinds = sorted({r["kind"] for r in rows})
+    print(f"{len(rows)} singular configurations with a view point p_s from {samples} seeded "
+          "samples")
+    print(f"{'kind':16s} {'count':>6s} {'|p_s - x| min':>14s} {'max [m]':>8s} "
+          f"{'in front':>9s} {'behind':>7s} {'at the projection point':>24s}")
+    for kind in kinds:
+        mine = [r for r in rows if r["kind"] == kind]
+        d = [r["distance_m"] for r in mine]
+        front = sum(r["y3_at_view_point"] > 0 for r in mine)
+        at_pp = sum(r["sigma_min_Jt_at_view_point"] is None for r in mine)
+        print(f"{kind:16s} {len(mine):6d} {min(d):14.4f} {max(d):8.4f} {front:9d} "
+              f"{len(mine) - front:7d} {at_pp:24d}")
+    if rows:
+        print()

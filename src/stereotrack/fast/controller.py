@@ -84,11 +84,17 @@ class FastPointingController:
         n = reference.robot.n_joints
         self.n_joints = n
         self.params: np.ndarray | None = None
+        self.fallback_reason: str | None = None
+        """Why the reference runs the cycle (None: the compiled kernel does)."""
         if supports_fast(reference):
             try:
                 self.params = pack_params(reference)
             except InvalidInputError as exc:
+                self.fallback_reason = str(exc)
                 logger.info("fast path unavailable, using the reference: %s", exc)
+        else:
+            self.fallback_reason = ("the task, an objective or a secondary task is not "
+                                    "compiled")
         self.work = np.zeros(work_shape(n))
         self.outputs = self.work[0]
         """The last cycle's scalar outputs (stereotrack.fast.workspace.OUT_*), a view."""

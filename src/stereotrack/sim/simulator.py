@@ -19,6 +19,7 @@ Steps 1-3 do not depend on the follower, so they are computed for the whole run 
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -37,13 +38,18 @@ from stereotrack.collision.clearance import joint_rows
 from stereotrack.controller import HELD_STATUSES, PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
-from stereotrack.robot import Robot
+from stereotrack.robot import Robot, joint_reach_m
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.follower import STATUS_CODES, FollowerRun, run_follower
 from stereotrack.sim.leader_arm import track_reference
 from stereotrack.sim.measurement import MeasurementModel, Measurements
 from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
-from stereotrack.sim.summary import RunSummary, first_time_below, summarize_errors
+from stereotrack.sim.summary import (
+    RunSummary,
+    first_time_below,
+    limit_warnings,
+    summarize_errors,
+)
 from stereotrack.tasks import make_task
 
 __all__ = [
@@ -63,6 +69,16 @@ CLEARANCE_SAMPLE_S = 0.02
 
 MIN_START_DISTANCE_M = 1e-3
 """A static target closer than this to the start camera position is refused."""
+
+PERIOD_RANGE_S = (5e-4, 0.1)
+"""Control periods that can be meant: 0.5 ms (faster than any robot interface) to 100 ms (a
+period of 0.004 is 4 microseconds: milliseconds typed as seconds, or the reverse)."""
+
+MAX_TARGET_REACH_RATIO = 10.0
+"""A static target farther from the follower's base than this times its reach is refused
+(millimetres typed as metres); :func:`stereotrack.robot.joint_reach_m` is the reach."""
+
+log = logging.getLogger(__name__)
 
 TargetEstimate = tuple[np.ndarray, np.ndarray | None]
 Estimator = Callable[
@@ -142,6 +158,11 @@ class SimConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInputError(name, "a finite value > 0", f"{v}")
+        lo, hi = PERIOD_RANGE_S
+        if not lo <= self.period_s <= hi:
+            raise InvalidInputError("period (--period-ms)",
+                                    f"{lo * 1e3:g} to {hi * 1e3:g} ms",
+                                    f"{self.period_s * 1e3:g} ms")
         if self.duration_s is not None and not (math.isfinite(self.duration_s)
                                                 and 0 < self.duration_s <= 3600):
             raise InvalidInputError("duration_s", "a duration in (0, 3600] s", f"{self.duration_s}")
@@ -173,6 +194,12 @@ class SimResult(NamedTuple):
     """(K+1,) smallest follower-to-leader-or-cell distance (stereotrack.collision.clearance):
     every cycle with avoidance on or in the crossing scenario, else every CLEARANCE_SAMPLE_S
     (nan between samples)."""
+    compiled: bool = False
+    """The follower's loop ran on the compiled path (stereotrack.fast)."""
+    follower_lower_rad: np.ndarray | None = None
+    follower_upper_rad: np.ndarray | None = None
+    """The follower's joint range (for the summary's joint-limit warning)."""
+    follower_name: str = ""
 
 
 def make_controller(robot: Robot, config: SimConfig) -> PointingController:
@@ -256,7 +283,12 @@ def simulate(
     cell: Cell | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> SimResult:
-    """Run one scenario; see the module docstring."""
+    """Run one scenario; see the module docstring. ``wall_time_s`` excludes the one-time
+    compile (or cache load) of the compiled loop."""
+    if not config.avoid:
+        from stereotrack.fast.follower import warm_follower_loop
+
+        warm_follower_loop()
     started = time.perf_counter()
     defaults = scenario_defaults(config.scenario)
     if cell is None:
@@ -266,7 +298,7 @@ def simulate(
     K = max(int(round(duration / config.period_s)), 1)
     t = np.arange(K + 1) * config.period_s
     follower = cell.follower
-    q0_deg = config.q0_deg if config.q0_deg is not None else defaults.q0_deg
+    q0_deg = config.q0_deg if config.q0_deg is not None else _default_q0_deg(follower, defaults)
     q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
 
     q_leader = None
@@ -284,6 +316,7 @@ def simulate(
         target_arr = np.asarray(target, dtype=float)
         if target_arr.shape != (3,) or not np.all(np.isfinite(target_arr)):
             raise InvalidInputError("target_m", "3 finite coordinates", f"{target_arr.tolist()}")
+        _check_within_reach(follower, target_arr)
         distance = float(np.linalg.norm(target_arr - follower.camera_pose(q0)[0]))
         if distance < MIN_START_DISTANCE_M:
             raise TargetAtCameraError(distance, MIN_START_DISTANCE_M)
@@ -309,6 +342,7 @@ def simulate(
             leader_source=None if leader_rows is None else leader_rows.__next__)
     p_dot_ctrl = None if v_ctrl is None else v_ctrl[:K]
     clearance = theta = None
+    fast_controller = None
     if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
         from stereotrack.fast.sim_loop import run_safe_follower_fast
 
@@ -321,13 +355,20 @@ def simulate(
     elif config.avoid:
         run = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
     else:  # the compiled loop: the same cycle as run_follower (tested to 1e-9), ~50x faster
+        from stereotrack.fast.controller import FastPointingController
         from stereotrack.fast.follower import run_follower_fast
         from stereotrack.fast.sim_loop import run_follower_with_angles_fast
 
-        both = run_follower_with_angles_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, p_true,
-                                             progress)
+        fast_controller = FastPointingController.from_reference(controller)
+        both = None
+        if fast_controller.compiled:
+            both = run_follower_with_angles_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, p_true,
+                                                 progress)
+        else:
+            log.warning("the compiled path cannot take this run (%s): it runs on the "
+                        "reference path", fast_controller.fallback_reason)
         if both is None:
-            fast = run_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
+            fast = run_follower_fast(fast_controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
         else:
             fast, theta = both
         run = FollowerRun(fast.q_rad, fast.q_dot_rad_s, fast.error, fast.status)
@@ -343,7 +384,29 @@ def simulate(
         clearance[rows] = _clearance_rows(collision, run.q_rad, q_leader, rows)
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
-                     time.perf_counter() - started, clearance)
+                     time.perf_counter() - started, clearance,
+                     compiled=(bool(config.avoid and controller.compiled) if fast_controller is None
+                               else fast_controller.compiled),
+                     follower_lower_rad=follower.lower_rad, follower_upper_rad=follower.upper_rad,
+                     follower_name=follower.name)
+
+
+def _default_q0_deg(follower: Robot, defaults) -> tuple[float, ...]:  # noqa: ANN001
+    """The scenario's start for the KR 16-2 it was made for; another arm starts mid-range."""
+    if follower.n_joints == len(defaults.q0_deg) and follower.name == "kr16_2":
+        return defaults.q0_deg
+    return tuple(np.degrees(0.5 * (follower.lower_rad + follower.upper_rad)).tolist())
+
+
+def _check_within_reach(follower: Robot, target_world_m: np.ndarray) -> None:
+    """Refuse a target beyond MAX_TARGET_REACH_RATIO times the follower's reach."""
+    reach = joint_reach_m(follower)
+    distance = float(np.linalg.norm(target_world_m - follower.T_world_base[:3, 3]))
+    if distance > MAX_TARGET_REACH_RATIO * reach:
+        raise InvalidInputError(
+            "target", f"a point within {MAX_TARGET_REACH_RATIO:g} x the robot's reach "
+            f"({MAX_TARGET_REACH_RATIO * reach:.1f} m) of its base",
+            f"{distance:.1f} m away (coordinates in metres, not millimetres?)")
 
 
 def summarize(result: SimResult) -> RunSummary:
@@ -354,20 +417,38 @@ def summarize(result: SimResult) -> RunSummary:
     max_after, rms_after = summarize_errors(result.t_s, deg, settle)
     ratio = np.abs(result.q_dot_rad_s) / result.speed_limit_rad_s
     held = [STATUS_CODES[s] for s in HELD_STATUSES]
+    min_clearance = (None if result.clearance_m is None or not result.clearance_m.size
+                     else float(np.nanmin(result.clearance_m)))
+    warnings = []
+    if min_clearance is not None and min_clearance < 0:
+        k = int(np.nanargmin(result.clearance_m))
+        warnings.append(f"collision: the follower overlaps the leader or the cell by "
+                        f"{-min_clearance:.3f} m (at t = {result.t_s[k]:.2f} s)"
+                        + ("" if cfg.avoid else "; --avoid on keeps it clear"))
+    if result.follower_lower_rad is not None and result.follower_upper_rad is not None:
+        warnings += limit_warnings(result.t_s, result.q_rad, result.follower_lower_rad,
+                                   result.follower_upper_rad)
     return RunSummary(
         task=cfg.task,
         scenario=cfg.scenario,
         period_s=cfg.period_s,
-        duration_s=float(result.t_s[-1]),
+        duration_s=_time(float(result.t_s[-1])),
         initial_error_deg=float(deg[0]),
         final_error_deg=float(deg[-1]),
-        time_to_1deg_s=first_time_below(result.t_s, deg, 1.0),
-        time_to_0_1deg_s=first_time_below(result.t_s, deg, 0.1),
+        time_to_1deg_s=_time(first_time_below(result.t_s, deg, 1.0)),
+        time_to_0_1deg_s=_time(first_time_below(result.t_s, deg, 0.1)),
         max_error_deg_after_settle=max_after,
         rms_error_deg_after_settle=rms_after,
         max_joint_speed_ratio=float(ratio.max()) if ratio.size else 0.0,
         held_cycles=int(np.isin(result.status, held).sum()),
         wall_time_s=result.wall_time_s,
-        min_clearance_m=(None if result.clearance_m is None or not result.clearance_m.size
-                         else float(np.nanmin(result.clearance_m))),
+        min_clearance_m=min_clearance,
+        robot=result.follower_name,
+        compiled_path=result.compiled,
+        warnings=tuple(warnings),
     )
+
+
+def _time(t_s: float | None) -> float | None:
+    """A sample time k T without the float noise of the product (0.948, not 0.9480000000000001)."""
+    return None if t_s is None else round(t_s, 9)

@@ -15,7 +15,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["RunSummary", "first_time_below", "summarize_errors"]
+__all__ = ["HELD_AT_LIMIT_WARN_S", "LIMIT_TOLERANCE_RAD", "RunSummary", "first_time_below",
+           "limit_warnings", "summarize_errors"]
+
+LIMIT_TOLERANCE_RAD = 1e-6
+"""A joint this close to an end of its range is at its limit."""
+
+HELD_AT_LIMIT_WARN_S = 0.1
+"""A joint at its limit for at least this long in a run is warned about."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +44,12 @@ class RunSummary:
     min_clearance_m: float | None = None
     """Smallest distance between any follower link and any leader link or cell object over the
     run (m; negative: penetration depth), from stereotrack.collision's capsules and cell file."""
+    robot: str = ""
+    """The follower robot's name."""
+    compiled_path: bool = False
+    """The follower's loop ran on the compiled path."""
+    warnings: tuple[str, ...] = ()
+    """What the run did that a user should know: a collision, a joint held at its limit."""
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -59,3 +72,20 @@ def summarize_errors(
     if tail.size == 0:
         return None, None
     return float(tail.max()), float(math.sqrt(float(np.mean(tail * tail))))
+
+
+def limit_warnings(t_s: np.ndarray, q_rad: np.ndarray, lower_rad: np.ndarray,
+                   upper_rad: np.ndarray) -> list[str]:
+    """One line per joint that sat at an end of its range for HELD_AT_LIMIT_WARN_S or more."""
+    if q_rad.shape[0] < 2:
+        return []
+    period_s = float(t_s[1] - t_s[0])
+    out = []
+    for j in range(q_rad.shape[1]):
+        for side, limit in (("lower", lower_rad[j]), ("upper", upper_rad[j])):
+            at = np.abs(q_rad[:, j] - limit) <= LIMIT_TOLERANCE_RAD
+            held_s = float(at.sum()) * period_s
+            if held_s >= HELD_AT_LIMIT_WARN_S:
+                out.append(f"joint {j + 1} held at its {side} limit ({math.degrees(limit):.1f} "
+                           f"deg) for {held_s:.2f} s of {float(t_s[-1]):.2f} s")
+    return out
