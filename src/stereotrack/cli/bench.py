@@ -29,6 +29,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from stereotrack.cli.arguments import seed
+from stereotrack.cli.robot_arguments import add_robot_arguments
 
 __all__ = ["register"]
 
@@ -51,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--calls", type=int, default=100_000, help=argparse.SUPPRESS)
     p.add_argument("--seed", type=seed, default=0, help="seed of the random inputs (default 0)")
+    add_robot_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -163,23 +165,26 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from stereotrack.cli.robot_arguments import robot_from_args
     from stereotrack.controller import PointingController
     from stereotrack.errors import InvalidInputError
     from stereotrack.fast import FastPointingController
     from stereotrack.fast.peers import mink_cycle, missing, pink_cycle
     from stereotrack.objectives import JointCentring
-    from stereotrack.robot import load_robot
     from stereotrack.tasks import make_task
 
     if args.calls < 20:
         raise InvalidInputError("--calls", "at least 20", f"{args.calls}")
     log = logging.getLogger("stereotrack.bench")
-    robot = load_robot("kr16_2")
+    robot = robot_from_args(args)
     period_s, gain = 0.004, 2.0
     reference = PointingController(robot, make_task("stereographic"), gain_per_s=gain,
                                    period_s=period_s, speed_limit_fraction=0.5,
                                    objectives=[JointCentring(robot.lower_rad, robot.upper_rad)])
     fast = FastPointingController.from_reference(reference)
+    if not fast.compiled:
+        log.warning("the compiled path cannot take %s (%s): the fast rows time the reference "
+                    "path", robot.name, fast.fallback_reason)
     rng = np.random.default_rng(args.seed)
     inputs = _inputs(robot, rng, 512)
     q0 = inputs[0][0]
@@ -194,11 +199,13 @@ def run(args: argparse.Namespace) -> int:
     absent = {}
     for name, make, mods in (
         ("pink", lambda: pink_cycle(robot, q0, period_s), ("pink", "qpsolvers", "daqp")),
-        ("mink", lambda: mink_cycle("kr16_2", q0, period_s, gain),
-         ("mink", "mujoco", "qpsolvers", "daqp")),
+        ("mink", lambda: mink_cycle("kr16_2", q0, period_s, gain)
+         if robot.name == "kr16_2" else None, ("mink", "mujoco", "qpsolvers", "daqp")),
     ):
         cycle = make()
-        if cycle is None:
+        if cycle is None and name == "mink" and robot.name != "kr16_2":
+            absent[name] = ["a MuJoCo model of this robot (the KR 16-2 only)"]
+        elif cycle is None:
             absent[name] = missing(*mods)
             log.warning("%s not installed (missing %s): its row is null; pip install "
                         "'stereotrack[bench]'", name, ", ".join(absent[name]))
@@ -234,6 +241,8 @@ def run(args: argparse.Namespace) -> int:
         "batch_cycles_per_s": batch,
         "help_startup_s": _help_startup_s(),
         **safe,
+        "robot": robot.name,
+        "compiled_path": fast.compiled,
     }
     if args.json:
         print(json.dumps(result))
@@ -251,7 +260,8 @@ def _print_table(
     def fmt(v: float | None, unit: str = "") -> str:
         return "null" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}{unit}"
 
-    print("KR 16-2, stereographic task + target velocity + joint centring + speed limit")
+    print(f"{result['robot']} ({'compiled' if result['compiled_path'] else 'reference'} path), "
+          "stereographic task + target velocity + joint centring + speed limit")
     print(f"{'candidate':<12}{'calls':>8}{'median':>10}{'p99':>10}{'p99.9':>10}  [us]")
     for name in ("fast", "fast_step", "reference", "pink", "mink"):
         s = stats.get(name)

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from stereotrack.cli.arguments import seed
+from stereotrack.cli.robot_arguments import add_robot_arguments
 
 __all__ = ["register"]
 
@@ -20,16 +21,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--objectives", choices=("on", "off"), default="on",
                    help="null-space joint centring and stand-off band (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_robot_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from stereotrack.cli.robot_arguments import robot_from_args
     from stereotrack.report.monte_carlo import OUTCOMES, compare, compare_json
     from stereotrack.tasks import make_task
 
     for name in args.tasks or ():
         make_task(name)  # unknown names: a clear error, exit 2
-    result = compare(args.trials, args.seed, args.tasks, objectives=args.objectives == "on")
+    robot = robot_from_args(args)
+    result = compare(args.trials, args.seed, args.tasks, objectives=args.objectives == "on",
+                     robot=robot)
     if args.json:
         print(json.dumps(compare_json(result)))
         return 0

@@ -79,15 +79,13 @@ def _announce(url: str) -> None:
 
 
 @contextmanager
-def _frame_recording(args: argparse.Namespace, config):  # noqa: ANN001, ANN202
+def _frame_recording(args: argparse.Namespace, config, cell):  # noqa: ANN001, ANN202
     """``--record PATH.mcap``: the viewer's cell and the recording of its frames."""
     from stereotrack.cli.record_option import check_extra
 
     check_extra()
     from stereotrack.recording.frames import FrameRecording
-    from stereotrack.sim import paper_cell
 
-    cell = paper_cell()
     with FrameRecording(args.record, cell, config=config) as rec:
         yield cell, rec
     print(f"stereotrack view: recorded {rec.frames} frames to {args.record}", file=sys.stderr)
@@ -97,11 +95,12 @@ def run(args: argparse.Namespace) -> int:
     import math
 
     from stereotrack.cli.arguments import output_dir
-    from stereotrack.cli.simulate import config_from_args
+    from stereotrack.cli.simulate import cell_from_args, config_from_args
     from stereotrack.errors import InvalidInputError
     from stereotrack.view import PinholeCamera, serve_live
 
     config = config_from_args(args)
+    cell = cell_from_args(args)
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise InvalidInputError("--speed", "a finite speed > 0 m/s", f"{args.speed}")
     mcap = args.record is not None and args.record.suffix == ".mcap"
@@ -114,12 +113,12 @@ def run(args: argparse.Namespace) -> int:
         print("keys: w/s forward/back, a/d left/right, r/f up/down, space stop, +/- speed",
               file=sys.stderr)
     with ExitStack() as stack:
-        frames = stack.enter_context(_frame_recording(args, config)) if mcap else None
+        frames = stack.enter_context(_frame_recording(args, config, cell)) if mcap else None
         stats = serve_live(config, device, port=args.port, open_browser=not args.no_browser,
                            camera=camera, loop=not args.once,
                            realtime_factor=args.realtime_factor,
                            record_dir=None if mcap else args.record, record_fps=args.record_fps,
-                           announce=_announce, cell=None if frames is None else frames[0],
+                           announce=_announce, cell=cell,
                            wrap_source=None if frames is None else frames[1].wrap)
     print(f"stereotrack view: {stats.steps} steps in {stats.wall_time_s:.1f} s "
           f"({stats.late_restarts} late)", file=sys.stderr)

@@ -7,13 +7,18 @@ Writes ``out_dir/report.md`` and the figures beside it. The sections are indepen
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 import logging
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from stereotrack.report.section import Section, Size
+
+if TYPE_CHECKING:
+    from stereotrack.robot import Robot
 
 __all__ = ["SECTIONS", "build_report"]
 
@@ -39,8 +44,12 @@ def build_report(
     size: Size = "full",
     only: Sequence[str] | None = None,
     progress: Callable[[str, float], None] | None = None,
+    robot: Robot | None = None,
 ) -> list[Section]:
-    """Run the sections and write report.md (and report.json with the key numbers)."""
+    """Run the sections and write report.md (and report.json with the key numbers).
+
+    With ``robot`` (another arm than the paper's KR 16-2), the sections whose ``run`` takes a
+    ``robot`` run on it; the others are about the paper's cell and are skipped."""
     out_dir.mkdir(parents=True, exist_ok=True)
     sections: list[Section] = []
     timings: dict[str, float] = {}
@@ -49,7 +58,12 @@ def build_report(
             continue
         started = time.perf_counter()
         module = importlib.import_module(f"stereotrack.report.{name}")
-        sections.append(module.run(out_dir, size))
+        if robot is None:
+            sections.append(module.run(out_dir, size))
+        elif "robot" in inspect.signature(module.run).parameters:
+            sections.append(module.run(out_dir, size, robot=robot))
+        else:
+            sections.append(_not_for(module, name, robot))
         timings[name] = time.perf_counter() - started
         log.info("report section %s took %.1f s", name, timings[name])
         if progress is not None:
@@ -64,11 +78,20 @@ def build_report(
         "| section | verdict |",
         "|---|---|",
     ]
-    lines += [f"| {s.title} | {'agrees' if s.agrees else 'DISAGREES'} |" for s in sections]
+    lines += [f"| {s.title} | {s.mark} |" for s in sections]
     lines += ["", f"Total time: {sum(timings.values()):.0f} s "
               f"({', '.join(f'{k} {v:.0f} s' for k, v in timings.items())}).", ""]
     lines += [s.to_markdown(out_dir) for s in sections]
     (out_dir / "report.md").write_text("\n".join(lines))
-    numbers = {s.title: {"agrees": s.agrees, **s.numbers} for s in sections}
+    numbers = {s.title: {"agrees": s.agrees, "skipped": s.skipped, **s.numbers}
+               for s in sections}
     (out_dir / "report.json").write_text(json.dumps(numbers, indent=2, default=float) + "\n")
     return sections
+
+
+def _not_for(module: object, name: str, robot: Robot) -> Section:
+    """The skipped section of a claim about the paper's KR 16-2 cell, with another robot."""
+    title = getattr(module, "TITLE", name)
+    return Section(title, "(a claim about the paper's KR 16-2 cell)", "-", False,
+                   f"not run on {robot.name}: this section's claim is about the paper's KR 16-2 "
+                   "cell (run `stereotrack report` without --robot for it).", skipped=True)

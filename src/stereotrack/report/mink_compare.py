@@ -343,9 +343,9 @@ def run(out_dir: Path, size: Size = "full") -> Section:
              "cycle), and its P = 0 controller tracks like mink.")
     title = "8. Against mink's LookAtTask"
     if absent:
-        return Section(title, claim, measured, True, f"mink is not installed (missing: "
+        return Section(title, claim, measured, False, f"mink is not installed (missing: "
                        f"{', '.join(absent)}; pip install 'stereotrack[bench]'): the mink rows "
-                       "were skipped.", figures, numbers)
+                       "were skipped.", figures, numbers, skipped=True)
 
     app = numbers["approach"]
     T = PERIOD_S

@@ -29,7 +29,7 @@ import numpy as np
 
 from stereotrack.controller import HELD_STATUSES
 from stereotrack.report.section import Section, Size, markdown_table
-from stereotrack.robot import load_robot
+from stereotrack.robot import Robot, load_robot
 from stereotrack.sim import STATUS_CODES, SimConfig, make_controller
 from stereotrack.sim.trials import Trials, random_trials
 from stereotrack.tasks import TASKS
@@ -53,6 +53,8 @@ class CompareResult(NamedTuple):
     """Largest excursion of a final configuration beyond the joint range (0 when respected)."""
     wall_time_s: float
     cycles: int
+    robot: Robot | None = None
+    """The arm the trials ran on."""
 
 
 def _classify(angle_rad: np.ndarray, status: np.ndarray) -> np.ndarray:
@@ -72,11 +74,13 @@ def compare(
     *,
     objectives: bool = True,
     steps: int = STEPS,
+    robot: Robot | None = None,
 ) -> CompareResult:
-    """The Monte Carlo table for ``tasks`` (default: every task) on the same trials."""
+    """The Monte Carlo table for ``tasks`` (default: every task) on the same trials, on
+    ``robot`` (default: the KR 16-2)."""
     from stereotrack.fast.batch import run_batch
 
-    robot = load_robot("kr16_2")
+    robot = robot if robot is not None else load_robot("kr16_2")
     t = random_trials(robot, trials, seed)
     names = list(tasks) if tasks is not None else list(TASKS)
     started = time.perf_counter()
@@ -93,7 +97,7 @@ def compare(
         over = np.maximum(res.q_final_rad - robot.upper_rad, robot.lower_rad - res.q_final_rad)
         violation = max(violation, float(over.max()))
     return CompareResult(t, fractions, outcome, max(violation, 0.0),
-                         time.perf_counter() - started, trials * steps * len(names))
+                         time.perf_counter() - started, trials * steps * len(names), robot)
 
 
 def _with_stall_recovery(result: CompareResult, steps: int = RECOVERY_STEPS) -> np.ndarray:
@@ -101,7 +105,7 @@ def _with_stall_recovery(result: CompareResult, steps: int = RECOVERY_STEPS) -> 
     from stereotrack.sim import run_follower
     from stereotrack.stall_recovery import StallRecovery
 
-    robot = load_robot("kr16_2")
+    robot = result.robot if result.robot is not None else load_robot("kr16_2")
     cfg = SimConfig(task="stereographic", joint_centring_gain_per_s=0.2, stand_off_m=(0.6, 4.0))
     supervisor = StallRecovery(make_controller(robot, cfg))
     outcome = result.outcome["stereographic"].copy()
@@ -145,11 +149,11 @@ def _figure(result: CompareResult, path: Path) -> Path:
     return path
 
 
-def run(out_dir: Path, size: Size = "full") -> Section:
+def run(out_dir: Path, size: Size = "full", robot: Robot | None = None) -> Section:
     trials = 10000 if size == "full" else 200
     tasks = list(TASKS) if size == "full" else ["stereographic", "orthographic", "perspective"]
-    on = compare(trials, seed=2026, tasks=tasks, objectives=True)
-    off = compare(trials, seed=2026, tasks=tasks, objectives=False)
+    on = compare(trials, seed=2026, tasks=tasks, objectives=True, robot=robot)
+    off = compare(trials, seed=2026, tasks=tasks, objectives=False, robot=robot)
     fig = _figure(on, out_dir / "monte_carlo.png")
     rows = []
     for name in tasks:

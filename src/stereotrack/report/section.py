@@ -1,5 +1,7 @@
 """A report section: the paper's claim, what stereotrack measured, and whether they agree.
 
+A section that could not check its claim here is ``skipped`` (never "agrees").
+
 Every section is produced by a function ``run(out_dir, size) -> Section`` of its own module;
 ``size`` scales the work ("full" for the report, "small" for the test suite), so each number in
 the report comes from code that the tests also run.
@@ -30,6 +32,16 @@ class Section:
     figures: tuple[Path, ...] = ()
     numbers: dict[str, object] = field(default_factory=dict)
     """The key figures, for tests and JSON."""
+    skipped: bool = False
+    """The section could not check its claim here (a peer not installed, a robot the claim is
+    not about): neither agrees nor disagrees; ``agrees`` is False."""
+
+    @property
+    def mark(self) -> str:
+        """The verdict in one word: "agrees", "DISAGREES" or "skipped"."""
+        if self.skipped:
+            return "skipped"
+        return "agrees" if self.agrees else "DISAGREES"
 
     def to_markdown(self, relative_to: Path) -> str:
         lines = [f"## {self.title}", "", f"**Claim.** {self.claim}", "", "**Measured.**", "",
@@ -37,8 +49,7 @@ class Section:
         for fig in self.figures:
             rel = fig.relative_to(relative_to) if fig.is_relative_to(relative_to) else fig
             lines += [f"![{fig.stem}]({rel.as_posix()})", ""]
-        mark = "agrees" if self.agrees else "DISAGREES"
-        lines += [f"**Verdict: {mark}.** {self.verdict}", ""]
+        lines += [f"**Verdict: {self.mark}.** {self.verdict}", ""]
         return "\n".join(lines)
 
 

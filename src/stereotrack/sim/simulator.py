@@ -59,6 +59,7 @@ __all__ = [
     "SimResult",
     "align",
     "angle_errors_rad",
+    "default_q0_deg",
     "make_controller",
     "simulate",
     "summarize",
@@ -298,7 +299,7 @@ def simulate(
     K = max(int(round(duration / config.period_s)), 1)
     t = np.arange(K + 1) * config.period_s
     follower = cell.follower
-    q0_deg = config.q0_deg if config.q0_deg is not None else _default_q0_deg(follower, defaults)
+    q0_deg = config.q0_deg if config.q0_deg is not None else default_q0_deg(follower, defaults)
     q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
 
     q_leader = None
@@ -391,7 +392,7 @@ def simulate(
                      follower_name=follower.name)
 
 
-def _default_q0_deg(follower: Robot, defaults) -> tuple[float, ...]:  # noqa: ANN001
+def default_q0_deg(follower: Robot, defaults) -> tuple[float, ...]:  # noqa: ANN001
     """The scenario's start for the KR 16-2 it was made for; another arm starts mid-range."""
     if follower.n_joints == len(defaults.q0_deg) and follower.name == "kr16_2":
         return defaults.q0_deg

@@ -28,7 +28,13 @@ import numpy as np
 from stereotrack.errors import InvalidInputError
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell
 from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
-from stereotrack.sim.simulator import KALMAN_MODEL, SimConfig, align, make_controller
+from stereotrack.sim.simulator import (
+    KALMAN_MODEL,
+    SimConfig,
+    align,
+    default_q0_deg,
+    make_controller,
+)
 from stereotrack.teleop.device import InputDevice
 from stereotrack.teleop.leader import ResolvedRateLeader
 from stereotrack.view.frame import FrameBuilder, ViewFrame
@@ -75,7 +81,8 @@ class LiveRun:
             raise InvalidInputError("scenario", "a scenario with the leader arm (approach, "
                                     "tracking) to teleoperate", repr(config.scenario))
         follower = cell.follower
-        q0_deg = config.q0_deg if config.q0_deg is not None else defaults.q0_deg
+        q0_deg = (config.q0_deg if config.q0_deg is not None
+                  else default_q0_deg(follower, defaults))
         self._q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
         self._q_leader_home = np.radians(LEADER_HOME_DEG)
         self._p_static = np.asarray(config.target_m if config.target_m is not None

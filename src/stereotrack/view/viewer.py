@@ -33,7 +33,7 @@ from stereotrack.view.frame import FrameBuilder, ViewFrame
 from stereotrack.view.history import RunHistory
 from stereotrack.view.pinhole import PinholeCamera
 from stereotrack.view.recording import png_bytes
-from stereotrack.view.robot_meshes import robot_meshes
+from stereotrack.view.robot_meshes import link_meshes
 from stereotrack.view.scene import CellScene
 
 __all__ = ["LOCALHOST", "CellViewer"]
@@ -75,8 +75,8 @@ class CellViewer:
         viser = require("viser", "view", "the viewer")
         self.cell = cell or paper_cell()
         self.camera = camera or PinholeCamera()
-        follower_meshes = robot_meshes(self.cell.follower.name)
-        leader_meshes = robot_meshes(self.cell.leader.name)
+        follower_meshes = link_meshes(self.cell.follower)
+        leader_meshes = link_meshes(self.cell.leader)
         with _quiet():  # viser prints a banner to stdout; the caller announces the URL
             self.server = viser.ViserServer(host=LOCALHOST, port=port, label=title,
                                             verbose=False)
