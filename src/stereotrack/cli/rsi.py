@@ -371,14 +371,22 @@ def _emulate(args: argparse.Namespace) -> int:
     report = run_emulator(emulated, args.target, duration_s=args.duration_s,
                           rt_priority=args.rt_priority)
     d = asdict(report)
-    d["rtt"] = None if report.rtt is None else report.rtt._asdict()
+    d["rtt"] = None if report.rtt is None else {  # no sample: null, not NaN (invalid JSON)
+        k: (None if isinstance(v, float) and v != v else v)
+        for k, v in report.rtt._asdict().items()}
     print(json.dumps(d, indent=2))
     if args.report_json is not None:
         args.report_json.write_text(json.dumps(d, indent=2))
+    if report.valid_answers == 0:
+        print(f"stereotrack rsi emulate: no valid answer from {args.target[0]}:{args.target[1]} "
+              f"in {report.cycles} cycles ({report.stop_reason}): is the server running?",
+              file=sys.stderr)
+        return 1
     return 1 if report.fault else 0
 
 
-def _run_cell(args: argparse.Namespace, live_every: int) -> int:
+def _run_cell(args: argparse.Namespace, live_every: int, demo: bool = False) -> int:
+    """The loopback cell; a demo fails (exit 1) on a safety check only, the bench on any."""
     from contextlib import ExitStack
 
     from stereotrack.cli.arguments import output_file
@@ -411,10 +419,11 @@ def _run_cell(args: argparse.Namespace, live_every: int) -> int:
         rec = stack.enter_context(recording(args, f"rsi {args.rsi_command}", config))
         report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0,
                           recorder=rec)
-    print(report.format_text())
+    print(report.format_text(timing_as_information=demo))
     if args.stats_json is not None:
         args.stats_json.write_text(json.dumps(report.to_dict(), indent=2))
-    return 0 if all(report.checks().values()) else 1
+    checks = report.safety_checks() if demo else report.checks()
+    return 0 if all(checks.values()) else 1
 
 
 def _print_live(f) -> None:  # noqa: ANN001
@@ -445,7 +454,7 @@ def _viewer(args: argparse.Namespace):  # noqa: ANN202
 
 
 def _demo(args: argparse.Namespace) -> int:
-    return _run_cell(args, live_every=1)
+    return _run_cell(args, live_every=1, demo=True)
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -206,6 +206,19 @@ class CellReport:
                      f"4 ms cycle can alias), hypervisor steal {m['cpu_steal_fraction']:.2%}")
         return text
 
+    def safety_checks(self) -> dict[str, bool]:
+        """The checks a demo fails on: no motion command beyond the limits, no robot fault."""
+        robots = [r for r in (self.follower, self.leader) if r is not None]
+        return {
+            "no command beyond the speed limits":
+                len(robots) == 2 and all(r.max_speed_ratio <= 1.0 for r in robots),
+            "no robot fault": len(robots) == 2 and all(r.fault is None for r in robots),
+        }
+
+    def timing_checks(self) -> dict[str, bool]:
+        """The bench's timing targets (information in a demo: this machine's stalls fail them)."""
+        return {k: v for k, v in self.checks().items() if k not in self.safety_checks()}
+
     def checks(self) -> dict[str, bool]:
         robots = [r for r in (self.follower, self.leader) if r is not None]
         checks = {
@@ -247,7 +260,9 @@ class CellReport:
                                       else self.echo_answerer._asdict())},
                 "checks": self.checks()}
 
-    def format_text(self) -> str:
+    def format_text(self, timing_as_information: bool = False) -> str:
+        """Everything measured, then the checks; with ``timing_as_information`` (the demo) the
+        timing checks are shown as information and only the safety checks as PASS/FAIL."""
         lines = ["server:", *("  " + x for x in self.server.format_text().splitlines())]
         follower = "follower" if self.echo is None else "follower (server blocks)"
         for name, r in ((follower, self.follower), ("leader", self.leader)):
@@ -302,7 +317,14 @@ class CellReport:
                 if r is not None and r.late:
                     lines.append(f"{name}: {within} of its {r.late} late cycles fall within"
                                  f" a machine stall")
-        lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in self.checks().items()]
+        if timing_as_information:
+            lines += [f"[{'met ' if ok else 'missed'}] {name} (timing: information; "
+                      "`stereotrack rsi bench` checks it)"
+                      for name, ok in self.timing_checks().items()]
+            checks = self.safety_checks()
+        else:
+            checks = self.checks()
+        lines += [f"[{'PASS' if ok else 'FAIL'}] {name}" for name, ok in checks.items()]
         return "\n".join(lines)
 
 
