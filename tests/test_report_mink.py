@@ -19,6 +19,7 @@ def section(tmp_path_factory):
     return mink_compare.run(tmp_path_factory.mktemp("mink"), "small")
 
 
+@needs_mink
 def test_section_runs_and_agrees(section) -> None:
     assert section.agrees, section.verdict
     assert section.claim and section.measured and section.verdict
@@ -31,10 +32,10 @@ def test_section_runs_and_agrees(section) -> None:
         assert final_deg < 0.1 and t1 is not None and t01 is not None and t1 <= t01
 
 
-def test_missing_mink_is_reported_not_failed(tmp_path, monkeypatch) -> None:
+def test_missing_mink_is_reported_as_skipped(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(mink_compare, "mink_missing", lambda: ["mink"])
     s = mink_compare.run(tmp_path, "small")
-    assert s.agrees and "not installed" in s.verdict
+    assert s.skipped and not s.agrees and s.mark == "skipped" and "not installed" in s.verdict
     assert s.numbers["mink_installed"] is False
     assert set(s.numbers["monte_carlo"]) == {"stereotrack"}
     assert EXAMPLE not in s.measured and ALONE not in s.measured

@@ -151,8 +151,15 @@ def test_emulator_stops_at_the_timeout_without_a_server(capsys):
         host, port = silent.getsockname()
         code = main(["rsi", "emulate", "--target", f"{host}:{port}", "--cycle-ms", "4",
                      "--timeout-packets", "20", "--duration-s", "5"])
-    out = capsys.readouterr().out
-    assert code == 0 and '"stop_reason": "RSITimeout"' in out and '"late": 20' in out
+    captured = capsys.readouterr()
+    out = captured.out
+    assert '"stop_reason": "RSITimeout"' in out and '"late": 20' in out
+    assert '"valid_answers": 0' in out and "NaN" not in out  # JSON: null, not NaN
+    # a run with no valid answer is a failure: exit 1 and one line saying so
+    assert code == 1
+    assert captured.err.strip().splitlines() == [
+        f"stereotrack rsi emulate: no valid answer from {host}:{port} in 20 cycles (RSITimeout):"
+        " is the server running?"]
 
 
 def test_cli_help_and_errors(capsys, tmp_path):
@@ -211,8 +218,13 @@ def test_demo_command_runs_the_cell(capsys, tmp_path):
     code = main(["rsi", "demo", "--duration-s", "2", "--cycle-ms", "12", "--stats-json",
                  str(out_json)])
     out = capsys.readouterr().out
-    assert code in (0, 1)  # 1: a timing check failed on a loaded machine; figures still out
+    # a demo fails only on a safety violation; its timing is information (rsi bench checks it)
+    assert code == 0, out
     assert "reply latency" in out and "follower: cycles" in out and "leader: cycles" in out
+    assert "[PASS] no command beyond the speed limits" in out and "[PASS] no robot fault" in out
+    assert "reply latency p99 < 500 us (timing: information" in out
+    assert "[FAIL]" not in out
+    assert "(target: the leader's measured positions through the Kalman estimate)" in out
     assert '"checks"' in out_json.read_text()
 
 

@@ -46,6 +46,13 @@ class OneLineParser(argparse.ArgumentParser):
 
     Sub-commands' parsers are of the same class (argparse makes them with ``type(parent)``)."""
 
+    deepest: OneLineParser | None = None
+    """The last (innermost) parser that parsed: unknown options are its users' mistake."""
+
+    def parse_known_args(self, args=None, namespace=None):  # noqa: ANN001, ANN201
+        OneLineParser.deepest = self
+        return super().parse_known_args(args, namespace)
+
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
@@ -65,7 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # said by the sub-command's parser, which names the command
+        (OneLineParser.deepest or parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     from stereotrack.errors import StereotrackError
