@@ -7,8 +7,8 @@ import json
 
 import numpy as np
 import pytest
-
 from other_arms import example_robot_data_urdf, seven_joint_arm_urdf
+
 from stereotrack.cli.main import main
 from stereotrack.robot import joint_reach_m, load_robot
 
