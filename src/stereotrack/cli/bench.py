@@ -65,7 +65,7 @@ def _inputs(robot: Robot, rng: np.random.Generator, count: int) -> Inputs:
 
     mid = 0.5 * (robot.lower_rad + robot.upper_rad)
     half = 0.5 * (robot.upper_rad - robot.lower_rad)
-    home = np.radians([0.0, -90.0, 90.0, 0.0, 45.0, 0.0])
+    home = np.radians([0.0, -90.0, 90.0, 0.0, 45.0, 0.0]) if robot.name == "kr16_2" else mid
     out = []
     while len(out) < count:
         q = np.clip(home + rng.normal(scale=0.3, size=home.size), mid - 0.9 * half,
@@ -136,14 +136,14 @@ def _throughput(
     w = 2.0 * np.pi * np.array([0.13, 0.09, 0.17])
     p = np.array([1.8, 0.0, 1.2]) + np.array([0.3, 0.5, 0.2]) * np.sin(w * t[:, None])
     p_dot = np.array([0.3, 0.5, 0.2]) * w * np.cos(w * t[:, None])
-    q0 = np.radians([0.0, -90.0, 90.0, 0.0, 45.0, 0.0])
+    mid = 0.5 * (robot.lower_rad + robot.upper_rad)
+    q0 = np.radians([0.0, -90.0, 90.0, 0.0, 45.0, 0.0]) if robot.name == "kr16_2" else mid
     sim = []
     for _ in range(3):
         t0 = time.perf_counter()
         run_follower_fast(fast, q0, p, p_dot)
         sim.append(K / (time.perf_counter() - t0))
     N, steps = max(calls // 10, 200), 200
-    mid = 0.5 * (robot.lower_rad + robot.upper_rad)
     half = 0.5 * (robot.upper_rad - robot.lower_rad)
     Q0 = mid + rng.uniform(-0.8, 0.8, size=(N, robot.n_joints)) * half
     P = np.array([1.5, 0.0, 1.0]) + rng.normal(scale=0.7, size=(N, 3))

@@ -12,6 +12,7 @@ last cycle, and optionally the angle error history at q_0 .. q_{steps-1}.
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import NamedTuple
 
@@ -38,6 +39,8 @@ from stereotrack.fast.line_of_sight import distance_m
 from stereotrack.fast.workspace import OUT_ANGLE, views, work_shape
 
 __all__ = ["BatchResult", "run_batch"]
+
+logger = logging.getLogger(__name__)
 
 
 class BatchResult(NamedTuple):
@@ -136,6 +139,7 @@ def run_batch(
     S = np.empty(N, dtype=np.int8)
     H = np.empty((N, steps if history else 0))
     if controller.params is None:
+        _say_once(controller.fallback_reason)
         for t in range(N):
             run: FastFollowerRun = run_follower_fast(controller, Q0[t], np.tile(P[t], (steps, 1)))
             Qf[t] = run.q_rad[-1]
@@ -151,3 +155,15 @@ def run_batch(
                         S[:0], H[:0]), "fast batch kernel")
     batch_kernel(*args)
     return BatchResult(Qf, A, S, H if history else None)
+
+
+_SAID: set[str] = set()
+
+
+def _say_once(reason: str | None) -> None:
+    """Warn, once per process and reason, that the trials run on the reference path."""
+    key = reason or "unknown"
+    if key not in _SAID:
+        _SAID.add(key)
+        logger.warning("the compiled path cannot take this controller (%s): the trials run on "
+                       "the reference path", key)
