@@ -149,3 +149,29 @@ def test_reach_bounds_the_camera_distance_over_random_configurations(arm7) -> No
             rng.uniform(robot.lower_rad, robot.upper_rad))[0] - base)) for _ in range(300))
         assert worst <= reach
         assert worst >= 0.6 * reach  # a bound, not a wild over-estimate
+
+
+def test_a_robot_without_meshes_is_drawn_as_boxes_along_its_links(arm7) -> None:
+    """The viewer's stand-in meshes: each link's box reaches its child joint's origin."""
+    import pinocchio as pin
+
+    from stereotrack.view.robot_meshes import link_meshes, stick_meshes
+
+    robot = load_robot(arm7, camera_frame="camera")
+    meshes = stick_meshes(robot)
+    model = robot.model
+    assert {"l0", "l2", "l4", "l6"} <= set(meshes)
+    for name, parts in meshes.items():
+        frame = model.frames[model.getFrameId(name)]
+        children = [c for c in range(1, model.njoints) if model.parents[c] == frame.parentJoint]
+        for c in children:
+            end = frame.placement.inverse().act(model.jointPlacements[c].translation)
+            inside = [np.all(p.vertices_m.min(axis=0) - 1e-12 <= end)
+                      and np.all(end <= p.vertices_m.max(axis=0) + 1e-12) for p in parts]
+            assert any(inside) or np.linalg.norm(end) < 1e-6, (name, c)
+        assert frame.type == pin.FrameType.BODY
+    again = link_meshes(robot)
+    assert set(again) == set(meshes)
+    for name, parts in meshes.items():
+        assert all(np.array_equal(a.vertices_m, b.vertices_m) for a, b in
+                   zip(parts, again[name], strict=True))

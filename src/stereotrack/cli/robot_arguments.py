@@ -30,6 +30,8 @@ __all__ = ["DEFAULT_CAMERA_FRAME", "add_robot_arguments", "joints_deg_to_rad",
            "robot_from_args"]
 
 DEFAULT_CAMERA_FRAME = "tool0"
+_EVERY_MODELS_FRAME = "universe"
+"""Pinocchio's root frame: the camera link of a model loaded only to read its joints/frames."""
 
 
 def add_robot_arguments(p: argparse.ArgumentParser, *, role: str = "") -> None:
@@ -88,7 +90,7 @@ def _locked_joints(args: argparse.Namespace) -> dict[str, float]:
 
     if not args.lock_joints:
         return {}
-    full = load_robot(args.robot, camera_frame=None, camera_link=_any_link(args.robot))
+    full = load_robot(args.robot, camera_frame=None, camera_link=_EVERY_MODELS_FRAME)
     model = full.model
     out: dict[str, float] = {}
     for item in args.lock_joints:
@@ -113,18 +115,13 @@ def _locked_joints(args: argparse.Namespace) -> dict[str, float]:
     return out
 
 
-def _any_link(robot: str) -> str:
-    """A frame every URDF model has (the universe frame), to load a model without a camera."""
-    return "universe"
-
-
 def _default_camera_frame(robot: str, locked: dict[str, float], announce: bool) -> str:
     """tool0 where the URDF has it, else the last frame of the model (said once on stderr)."""
     import pinocchio as pin
 
     from stereotrack.robot import load_robot
 
-    model = load_robot(robot, camera_frame=None, camera_link=_any_link(robot),
+    model = load_robot(robot, camera_frame=None, camera_link=_EVERY_MODELS_FRAME,
                        locked_joints=locked).model
     names = [str(f.name) for f in model.frames]
     if DEFAULT_CAMERA_FRAME in names:
