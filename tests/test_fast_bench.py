@@ -11,7 +11,7 @@ FIELDS = ["step_us", "reference_step_us", "pink_step_us", "mink_step_us",
           "batch_cycles_per_s", "help_startup_s", "safe_step_us", "switched_step_us",
           "reference_safe_step_us", "reference_switched_step_us", "mink_safe_step_us",
           "mink_safe_step_p99_us", "speedup_safe_vs_mink", "speedup_safe_vs_reference",
-          "safe_pairs", "mink_safe_pairs"]
+          "safe_pairs", "mink_safe_pairs", "robot", "compiled_path"]
 
 
 def test_bench_json_has_exactly_the_fields(capsys):

@@ -71,11 +71,12 @@ def test_report_cli_says_skipped_and_exits_3_for_a_skipped_section(tmp_path, cap
 def test_report_with_another_robot_runs_the_generic_sections_and_skips_the_rest(
         tmp_path, capsys) -> None:
     """--robot: the Monte Carlo section runs on that arm; the paper-cell sections are skipped."""
-    from stereotrack.robot import KNOWN_ROBOTS, resources_urdf
+    from importlib import resources
 
-    urdf = resources_urdf(KNOWN_ROBOTS["kr16_2"])
-    code = main(["report", "--small", "--only", "monte_carlo", "approach", "--robot",
-                 str(urdf), "--out", str(tmp_path)])
+    urdf = resources.files("stereotrack") / "robots" / "kr16_2.urdf"
+    with resources.as_file(urdf) as path:  # the KR 16-2 again, as a URDF file: another robot
+        code = main(["report", "--small", "--only", "monte_carlo", "approach", "--robot",
+                     str(path), "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert code == 3, out
     assert "agrees    3. Global behaviour" in out and "skipped   approach" in out

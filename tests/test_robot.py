@@ -297,7 +297,7 @@ def test_unknown_robot():
     with pytest.raises(UnknownNameError) as info:
         load_robot("kr6_r900")
     assert "kr16_2" in str(info.value) and info.value.kind.startswith("robot")
-    with pytest.raises(UnknownNameError):
+    with pytest.raises(InvalidInputError, match="no such file"):  # a path: said so
         load_robot("/nonexistent/arm.urdf")
 
 

@@ -266,6 +266,5 @@ def test_cli_text_and_bad_input(capsys):
     assert "projection point" in capsys.readouterr().out
     assert main(["singularity", "--q-deg", "0", "-90", "90", "0", "200", "0"]) == 2
     assert "A5" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as exc:
-        main(["singularity", "--q-deg", "0", "1"])
-    assert exc.value.code == 2
+    assert main(["singularity", "--q-deg", "0", "1"]) == 2  # the robot has 6 joints
+    assert "expected 6 values in degrees" in capsys.readouterr().err
