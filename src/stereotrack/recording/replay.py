@@ -42,6 +42,8 @@ class ReplayCheck(NamedTuple):
 def _agree(a: Any, b: Any) -> bool:
     if isinstance(a, dict) and isinstance(b, dict):
         return a.keys() == b.keys() and all(_agree(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):  # JSON has no tuples
+        return len(a) == len(b) and all(_agree(x, y) for x, y in zip(a, b, strict=True))
     if a is None or b is None:
         return a is None and b is None
     if isinstance(a, bool | str) or isinstance(b, bool | str):
@@ -139,6 +141,7 @@ def rebuild_simulation(rec: Recording) -> Any:
     leader = rec.trace("leader").q_measured_rad if sim.get("leader_simulated") == "True" else None
     clearance = (np.array([math.nan if m.get("clearance_m") is None else m["clearance_m"]
                            for m in cycles]) if sim.get("clearance") == "True" else None)
+    limits = json.loads(sim.get("follower_range_rad", "null"))
     return SimResult(
         config, f.t_s, f.q_measured_rad,
         np.array([m["q_dot_rad_s"] for m in cycles[:K]], dtype=float).reshape(K, -1),
@@ -149,7 +152,11 @@ def rebuild_simulation(rec: Recording) -> Any:
         np.array([m["p_measured_world_m"] for m in targets[:K]], dtype=float).reshape(K, 3),
         np.radians(f.pointing_error_deg), leader,
         np.array(json.loads(sim["speed_limit_rad_s"]), dtype=float),
-        float(sim["wall_time_s"]), clearance)
+        float(sim["wall_time_s"]), clearance,
+        compiled=sim.get("compiled") == "True",
+        follower_lower_rad=None if limits is None else np.array(limits[0], dtype=float),
+        follower_upper_rad=None if limits is None else np.array(limits[1], dtype=float),
+        follower_name=sim.get("follower_name", ""))
 
 
 def viewer_cell(rec: Recording) -> Any:

@@ -62,7 +62,13 @@ def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: A
     meta["simulation"] = {"speed_limit_rad_s": json.dumps(result.speed_limit_rad_s.tolist()),
                           "wall_time_s": repr(float(result.wall_time_s)),
                           "leader_simulated": str(with_leader),
-                          "clearance": str(result.clearance_m is not None)}
+                          "clearance": str(result.clearance_m is not None),
+                          "compiled": str(result.compiled),
+                          "follower_name": result.follower_name,
+                          "follower_range_rad": json.dumps(
+                              None if result.follower_lower_rad is None else
+                              [result.follower_lower_rad.tolist(),
+                               result.follower_upper_rad.tolist()])}
     meta["run_summary"] = {"json": json.dumps(summary.to_dict())}
     for name, values in meta.items():
         writer.sink.metadata(name, values)
