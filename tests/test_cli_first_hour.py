@@ -159,4 +159,6 @@ def test_the_wall_time_of_a_run_excludes_the_compile(monkeypatch) -> None:
     monkeypatch.setattr(follower, "warm_follower_loop", lambda: calls.append(1) or real())
     simulate(SimConfig(scenario="static", duration_s=0.1))
     assert calls == [1]
-    assert follower.follower_kernel.signatures  # loaded
+    from stereotrack.fast.sim_loop import _follower_angles_kernel
+
+    assert follower.follower_kernel.signatures and _follower_angles_kernel.signatures
