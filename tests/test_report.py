@@ -32,6 +32,8 @@ def test_every_section_runs_and_agrees(small_report) -> None:
 
 def test_report_files(small_report) -> None:
     out, sections = small_report
+    numbers = [int(s.title.split(".")[0]) for s in sections]
+    assert numbers == sorted(numbers)  # "10." after "9."
     text = (out / "report.md").read_text()
     for s in sections:
         assert s.title in text

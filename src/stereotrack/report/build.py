@@ -68,7 +68,7 @@ def build_report(
         log.info("report section %s took %.1f s", name, timings[name])
         if progress is not None:
             progress(name, timings[name])
-    sections.sort(key=lambda s: s.title)
+    sections.sort(key=_section_order)
     lines = [
         "# stereotrack: the paper's claims, reproduced",
         "",
@@ -87,6 +87,12 @@ def build_report(
                for s in sections}
     (out_dir / "report.json").write_text(json.dumps(numbers, indent=2, default=float) + "\n")
     return sections
+
+
+def _section_order(section: Section) -> tuple[int, str]:
+    """By the number a title starts with ("10." after "9."), then by title."""
+    head = section.title.split(".", 1)[0]
+    return (int(head) if head.isdigit() else 10**6, section.title)
 
 
 def _not_for(module: object, name: str, robot: Robot) -> Section:
