@@ -38,18 +38,20 @@ from stereotrack.collision.clearance import joint_rows
 from stereotrack.controller import HELD_STATUSES, PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
-from stereotrack.robot import Robot, joint_reach_m
+from stereotrack.robot import Robot
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.follower import STATUS_CODES, FollowerRun, run_follower
 from stereotrack.sim.leader_arm import track_reference
-from stereotrack.sim.measurement import MeasurementModel, Measurements
+from stereotrack.sim.measurement import MeasurementModel
 from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
+from stereotrack.sim.start import check_within_reach, default_q0_deg
 from stereotrack.sim.summary import (
     RunSummary,
     first_time_below,
     limit_warnings,
     summarize_errors,
 )
+from stereotrack.sim.target_estimates import ESTIMATORS
 from stereotrack.tasks import make_task
 
 __all__ = [
@@ -75,55 +77,8 @@ PERIOD_RANGE_S = (5e-4, 0.1)
 """Control periods that can be meant: 0.5 ms (faster than any robot interface) to 100 ms (a
 period of 0.004 is 4 microseconds: milliseconds typed as seconds, or the reverse)."""
 
-MAX_TARGET_REACH_RATIO = 10.0
-"""A static target farther from the follower's base than this times its reach is refused
-(millimetres typed as metres); :func:`stereotrack.robot.joint_reach_m` is the reach."""
-
 log = logging.getLogger(__name__)
 
-TargetEstimate = tuple[np.ndarray, np.ndarray | None]
-Estimator = Callable[
-    [np.ndarray, Measurements, np.ndarray, np.ndarray, "SimConfig"], TargetEstimate
-]
-
-
-def _estimate_none(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
-    return meas.p_world_m, None
-
-
-def _estimate_exact(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
-    return p_true, v_true
-
-
-KALMAN_MODEL = "cj"
-"""Motion model of the simulator's leader estimator: constant jerk (white snap), which matches a
-leader whose motion is jerk-limited (:class:`~stereotrack.sim.leader_motion.OperatorMotion`).
-On the tracking scenario's seeds 0-3 (36 ms delay, 0.5 mm noise) it gave maximum angle errors
-25-32 times lower than P = 0 (RMS 35-44 times); the constant-acceleration model gave 18-23."""
-
-
-def _estimate_kalman(t_s, meas, p_true, v_true, config) -> TargetEstimate:  # noqa: ANN001
-    """The leader estimator fed with each measurement, predicted to the control time t_k."""
-    from stereotrack.estimation import LeaderEstimator
-
-    est = LeaderEstimator(KALMAN_MODEL, measurement_noise_m=max(config.noise_m, 1e-4),
-                          delay_s=config.delay_s)
-    p_hat = np.array(meas.p_world_m, copy=True)
-    v_hat = np.zeros_like(p_hat)
-    for k in range(t_s.size):
-        est.update(float(meas.t_measured_s[k]), meas.p_world_m[k])
-        e = est.predict(float(t_s[k]))
-        if e is not None:
-            p_hat[k], v_hat[k] = e.p_world_m, e.v_world_m_s
-    return p_hat, v_hat
-
-
-ESTIMATORS: dict[str, Estimator] = {
-    "none": _estimate_none,
-    "exact": _estimate_exact,
-    "kalman": _estimate_kalman,
-}
-"""Target estimators by name: (t_s, measurements, p_true, v_true, config) -> (p, p_dot or None)."""
 
 
 @dataclass(frozen=True)
@@ -317,7 +272,7 @@ def simulate(
         target_arr = np.asarray(target, dtype=float)
         if target_arr.shape != (3,) or not np.all(np.isfinite(target_arr)):
             raise InvalidInputError("target_m", "3 finite coordinates", f"{target_arr.tolist()}")
-        _check_within_reach(follower, target_arr)
+        check_within_reach(follower, target_arr)
         distance = float(np.linalg.norm(target_arr - follower.camera_pose(q0)[0]))
         if distance < MIN_START_DISTANCE_M:
             raise TargetAtCameraError(distance, MIN_START_DISTANCE_M)
@@ -390,24 +345,6 @@ def simulate(
                                else fast_controller.compiled),
                      follower_lower_rad=follower.lower_rad, follower_upper_rad=follower.upper_rad,
                      follower_name=follower.name)
-
-
-def default_q0_deg(follower: Robot, defaults) -> tuple[float, ...]:  # noqa: ANN001
-    """The scenario's start for the KR 16-2 it was made for; another arm starts mid-range."""
-    if follower.n_joints == len(defaults.q0_deg) and follower.name == "kr16_2":
-        return defaults.q0_deg
-    return tuple(np.degrees(0.5 * (follower.lower_rad + follower.upper_rad)).tolist())
-
-
-def _check_within_reach(follower: Robot, target_world_m: np.ndarray) -> None:
-    """Refuse a target beyond MAX_TARGET_REACH_RATIO times the follower's reach."""
-    reach = joint_reach_m(follower)
-    distance = float(np.linalg.norm(target_world_m - follower.T_world_base[:3, 3]))
-    if distance > MAX_TARGET_REACH_RATIO * reach:
-        raise InvalidInputError(
-            "target", f"a point within {MAX_TARGET_REACH_RATIO:g} x the robot's reach "
-            f"({MAX_TARGET_REACH_RATIO * reach:.1f} m) of its base",
-            f"{distance:.1f} m away (coordinates in metres, not millimetres?)")
 
 
 def summarize(result: SimResult) -> RunSummary:

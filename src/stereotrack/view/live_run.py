@@ -29,12 +29,12 @@ from stereotrack.errors import InvalidInputError
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell
 from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
 from stereotrack.sim.simulator import (
-    KALMAN_MODEL,
     SimConfig,
     align,
     default_q0_deg,
     make_controller,
 )
+from stereotrack.sim.target_estimates import KALMAN_MODEL
 from stereotrack.teleop.device import InputDevice
 from stereotrack.teleop.leader import ResolvedRateLeader
 from stereotrack.view.frame import FrameBuilder, ViewFrame
