@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     import numpy as np
+    import pinocchio as pin
 
     from stereotrack.robot import Robot
 
@@ -67,7 +68,9 @@ def robot_from_args(args: argparse.Namespace, T_world_base: np.ndarray | None = 
     if args.camera_link is not None and args.camera_frame is not None:
         raise InvalidInputError("--camera-frame", "either a camera frame or a hand-eye link",
                                 "both")
-    locked = _locked_joints(args)
+    # the URDF's joints and frames, read once (the camera and the locks are set below)
+    model = load_robot(args.robot, camera_frame=None, camera_link=_EVERY_MODELS_FRAME).model
+    locked = _locked_joints(args, model)
     if args.camera_link is not None:
         x, y, z, roll, pitch, yaw = args.camera_xyz_rpy
         T = np.eye(4)
@@ -76,22 +79,20 @@ def robot_from_args(args: argparse.Namespace, T_world_base: np.ndarray | None = 
         T[:3, 3] = (x, y, z)
         return load_robot(args.robot, camera_frame=None, camera_link=args.camera_link,
                           T_link_camera=T, T_world_base=T_world_base, locked_joints=locked)
-    frame = args.camera_frame
-    if frame is None:
-        frame = _default_camera_frame(args.robot, locked, announce)
-    return load_robot(args.robot, camera_frame=frame, T_world_base=T_world_base,
-                      locked_joints=locked)
+    frame = args.camera_frame or _default_camera_frame(model)
+    robot = load_robot(args.robot, camera_frame=frame, T_world_base=T_world_base,
+                       locked_joints=locked)
+    if announce and args.camera_frame is None and frame != DEFAULT_CAMERA_FRAME:
+        print(f"stereotrack: {args.robot} has no frame {DEFAULT_CAMERA_FRAME!r}: the camera is "
+              f"its last link {frame!r} (--camera-frame or --camera-link to choose)",
+              file=sys.stderr)
+    return robot
 
 
-def _locked_joints(args: argparse.Namespace) -> dict[str, float]:
-    """``NAME[=VALUE]`` items -> {name: value in rad or m} (the default value is set later)."""
+def _locked_joints(args: argparse.Namespace, model: pin.Model) -> dict[str, float]:
+    """``NAME[=VALUE]`` items -> {name: value in rad or m}, checked against the URDF's model."""
     from stereotrack.errors import InvalidInputError, UnknownNameError
-    from stereotrack.robot import load_robot
 
-    if not args.lock_joints:
-        return {}
-    full = load_robot(args.robot, camera_frame=None, camera_link=_EVERY_MODELS_FRAME)
-    model = full.model
     out: dict[str, float] = {}
     for item in args.lock_joints:
         name, _, text = item.partition("=")
@@ -115,24 +116,15 @@ def _locked_joints(args: argparse.Namespace) -> dict[str, float]:
     return out
 
 
-def _default_camera_frame(robot: str, locked: dict[str, float], announce: bool) -> str:
-    """tool0 where the URDF has it, else the last frame of the model (said once on stderr)."""
+def _default_camera_frame(model: pin.Model) -> str:
+    """tool0 where the URDF has it, else the model's last link (locking joints keeps frames)."""
     import pinocchio as pin
 
-    from stereotrack.robot import load_robot
-
-    model = load_robot(robot, camera_frame=None, camera_link=_EVERY_MODELS_FRAME,
-                       locked_joints=locked).model
     names = [str(f.name) for f in model.frames]
     if DEFAULT_CAMERA_FRAME in names:
         return DEFAULT_CAMERA_FRAME
     bodies = [str(f.name) for f in model.frames if f.type == pin.FrameType.BODY]
-    frame = bodies[-1] if bodies else names[-1]
-    if announce:
-        print(f"stereotrack: {robot} has no frame {DEFAULT_CAMERA_FRAME!r}: the camera is its "
-              f"last link {frame!r} (--camera-frame or --camera-link to choose)",
-              file=sys.stderr)
-    return frame
+    return bodies[-1] if bodies else names[-1]
 
 
 def joints_deg_to_rad(robot: Robot, values_deg: list[float] | None, option: str
