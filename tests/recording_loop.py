@@ -18,13 +18,15 @@ def fake_reply_ns(k: int) -> int:
     return 2_500_000 if k % 97 == 96 else 40_000 + (k * 7919) % 100_000
 
 
-def run_cell_in_process(recorder, cycles: int, estimate: str = "kalman"):
-    """Both robots for ``cycles`` cycles; returns the server-like object (session, others) and
-    each robot's own values per cycle: (last cycle record, target used, reply ns)."""
+def run_cell_in_process(recorder, cycles: int, estimate: str = "kalman", server_cpu=None):
+    """Both robots for ``cycles`` cycles; returns the server-like object (session, others,
+    options: ``server_cpu`` as ``ServerOptions.cpu``) and each robot's own values per cycle:
+    (last cycle record, target used, reply ns)."""
     cell = load_cell_file(None)
     operator = scripted_operator(cell, duration_s=cycles * cell.follower.period_s + 5.0)
     sessions = assemble(cell, operator, estimate=estimate, local=True)
-    server = SimpleNamespace(session=sessions.follower, others=((sessions.leader, None),))
+    server = SimpleNamespace(session=sessions.follower, others=((sessions.leader, None),),
+                             options=SimpleNamespace(cpu=server_cpu))
     if recorder is not None:
         recorder.attach_server(server)
     f_emu = build_emulated_robot(emulator_config(cell.follower), cell.follower.model)

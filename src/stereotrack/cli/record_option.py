@@ -61,7 +61,8 @@ def recording(args: argparse.Namespace, command: str, config: Any = None,
 
         print(f"recorded {sum(report.counts.values())} messages to {args.record} "
               f"({sum(report.dropped.values())} samples dropped; the writer used "
-              f"{report.cpu_s:.1f} s of CPU)", file=sys.stderr)
+              f"{report.cpu_s:.1f} s of CPU, {report.placement or 'in this process'})",
+              file=sys.stderr)
 
 
 def record_simulation(args: argparse.Namespace, result: Any, summary: Any,

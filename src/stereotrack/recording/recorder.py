@@ -13,8 +13,10 @@ source, or the source an estimate wraps); each gets a ring of its own (one produ
 main loop, a session thread, the target thread). The log records of the ``stereotrack`` logger
 go into a log ring. The writer (:func:`~stereotrack.recording.writer.writer_main`) runs in a
 process of its own, so that encoding and compressing never take the interpreter's lock from the
-loop. On exit the taps come off, the run's summary goes into the file as metadata
-(``run_summary``), the writer drains and finishes the file; :attr:`Recorder.report` says how
+loop, under SCHED_IDLE and, when the server is pinned to a CPU (its ``options.cpu``), on the
+other CPUs (:mod:`stereotrack.recording.writer_placement`). On exit the taps come off, the
+run's summary goes into the file as metadata (``run_summary``), the writer drains and
+finishes the file; :attr:`Recorder.report` says how
 many messages each topic got and how many rows each ring dropped.
 """
 
@@ -139,6 +141,9 @@ class Recorder:
             self.tap_leader(inner)
             robots["leader"] = inner.robot
         self.metadata["robots"] = robots_metadata(robots)
+        server_cpu = getattr(getattr(server, "options", None), "cpu", None)
+        if server_cpu is not None:  # the writer keeps off the server's CPU
+            self.options = dataclasses.replace(self.options, server_cpu=server_cpu)
         self.start()
 
     def finish_server(self, server: Any, summary: Any) -> None:
@@ -150,6 +155,15 @@ class Recorder:
         if "leader" not in robots and summary.leader:
             robots["leader"] = {"kind": "monitored leader", **summary.leader}
         self.set_summary({"robots": robots})
+        self.run_over()
+
+    def run_over(self) -> None:
+        """The real-time part is over: the writer leaves SCHED_IDLE to finish promptly."""
+        if self._conn is not None:
+            try:
+                self._conn.send(("finishing",))
+            except (BrokenPipeError, OSError) as exc:
+                log.error("the recorder ended early: %s", exc)
 
     def start(self) -> None:
         """Start the writer process (waits until the file is open)."""
@@ -175,6 +189,11 @@ class Recorder:
         logging.getLogger("stereotrack").addHandler(self._log_handler)
         log.info("recording to %s", self.path)
 
+    @property
+    def writer_pid(self) -> int | None:
+        """The writer process's id (None: not running)."""
+        return None if self._proc is None else self._proc.pid
+
     # -- the end ---------------------------------------------------------------------------
     def set_summary(self, summary: dict[str, Any]) -> None:
         """The run's own summary, written into the file as metadata ``run_summary``."""
@@ -192,6 +211,7 @@ class Recorder:
         if self._log_handler is not None:
             logging.getLogger("stereotrack").removeHandler(self._log_handler)
             self._log_handler = None
+        self.run_over()
         if self._conn is not None:
             try:
                 if self.summary is not None:

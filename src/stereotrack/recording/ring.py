@@ -5,9 +5,16 @@ Layout: a header of int64 ``[head, tail, dropped]`` and ``capacity`` rows of ``w
 (float64, or uint8 for byte records). The producer alone writes ``head`` and ``dropped``, the
 consumer alone ``tail``:
 
-    push:   if head - tail >= capacity: dropped += 1 (the sample is lost, counted)
-            else: rows[head % capacity] = values; head += 1
-    drain:  rows[tail % capacity .. head % capacity]; tail = head
+    reserve: if head - tail >= capacity: dropped += 1 (the sample is lost, counted), -1
+             else: the byte offset of rows[head % capacity]
+    commit:  head += 1 (after the row was written at that offset)
+    push:    reserve, rows[head % capacity] = values, commit
+    drain:   rows[tail % capacity .. head % capacity]; tail = head
+
+The real-time taps (:mod:`stereotrack.recording.taps`) write their row straight into its slot
+of the shared buffer with one ``struct.pack_into`` between :meth:`SharedRing.reserve` and
+:meth:`SharedRing.commit` (no row object, no numpy conversion); the header is read and written
+through a memoryview of int64 (a Python int, no numpy scalar).
 
 A row is written before ``head`` moves past it and read before ``tail`` does, so neither side
 sees a half-written row (x86-64 keeps stores in order; every access goes through the
@@ -63,27 +70,48 @@ class SharedRing:
         self.capacity = spec.capacity
         self.width = spec.width
         buf: Any = self._shm.buf
+        self.buffer: memoryview = buf
+        """The shared buffer (the header, then the rows), for :meth:`reserve`'s offsets."""
         self._header = np.ndarray((_HEADER,), dtype=np.int64, buffer=buf)
         self._rows = np.ndarray((spec.capacity, spec.width), dtype=spec.dtype, buffer=buf,
                                 offset=_HEADER * 8)
         if self._owner:
             self._header.fill(0)
             self._rows.fill(0)  # every page resident now, not faulted in from the hot path
-        self._head = int(self._header[_HEAD])
-        self._dropped = int(self._header[_DROPPED])
+        self._hdr = buf[:_HEADER * 8].cast("q")
+        self._row_bytes = spec.width * np.dtype(spec.dtype).itemsize
+        self._head = self._hdr[_HEAD]
+        self._dropped = self._hdr[_DROPPED]
 
     # -- the producer ------------------------------------------------------------------------
+    def reserve(self) -> int:
+        """The byte offset in :attr:`buffer` of the next free row, to be written and then
+        :meth:`commit`-ted; -1: the ring is full, the record is dropped and counted."""
+        head = self._head
+        if head - self._hdr[_TAIL] >= self.capacity:
+            self._dropped += 1
+            self._hdr[_DROPPED] = self._dropped
+            return -1
+        return _HEADER * 8 + (head % self.capacity) * self._row_bytes
+
+    def commit(self) -> None:
+        """The reserved row is written: the consumer may take it."""
+        self._head += 1
+        self._hdr[_HEAD] = self._head
+
+    def count_drop(self) -> None:
+        """A reserved row that could not be written (counted as dropped, never committed)."""
+        self._dropped += 1
+        self._hdr[_DROPPED] = self._dropped
+
     def push(self, values: Any) -> bool:
         """Copy one record in (a sequence of ``width`` values); False: the ring was full, the
-        record is dropped and counted. Never blocks, never allocates beyond numpy's copy."""
-        head = self._head
-        if head - int(self._header[_TAIL]) >= self.capacity:
-            self._dropped += 1
-            self._header[_DROPPED] = self._dropped
+        record is dropped and counted. Never blocks."""
+        offset = self.reserve()
+        if offset < 0:
             return False
-        self._rows[head % self.capacity] = values
-        self._head = head + 1
-        self._header[_HEAD] = self._head
+        self._rows[self._head % self.capacity] = values
+        self.commit()
         return True
 
     @property
@@ -95,6 +123,11 @@ class SharedRing:
     def pushed(self) -> int:
         """Records accepted so far."""
         return int(self._header[_HEAD])
+
+    @property
+    def fill(self) -> int:
+        """Records pushed and not yet drained."""
+        return int(self._header[_HEAD]) - int(self._header[_TAIL])
 
     # -- the consumer ------------------------------------------------------------------------
     def drain(self, max_rows: int | None = None) -> np.ndarray:
@@ -112,7 +145,8 @@ class SharedRing:
 
     def close(self) -> None:
         """Detach (and free, on the side that made it)."""
-        del self._header, self._rows
+        self._hdr.release()
+        del self._header, self._rows, self.buffer
         self._shm.close()
         if self._owner:
             self._shm.unlink()

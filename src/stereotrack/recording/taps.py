@@ -1,7 +1,9 @@
 """The real-time side of a recording: what the loops call to hand a cycle to the recorder.
 
-Each tap fills a row it owns (a list made once) from values the loop already has and pushes it
-into its ring (:mod:`stereotrack.recording.ring`): no encoding, no file, no lock, no waiting. It
+Each tap packs the values the loop already has straight into its row of the ring's shared
+buffer, one ``struct.pack_into`` call between the ring's ``reserve`` and ``commit``
+(:mod:`stereotrack.recording.ring`): no row object, no numpy conversion, no encoding, no
+file, no lock, no waiting (about 1-2 us a cycle: benchmarks/recording_tap.py). It
 runs after the answer went out (:meth:`FollowerSession.finish` calls ``session.recorder``; the
 leader's target source calls its ``recorder`` after its answer), so a recording never delays an
 answer; a full ring drops the row and counts it.
@@ -20,6 +22,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import struct
 from typing import Any
 
 import numpy as np
@@ -27,11 +30,15 @@ import numpy as np
 from stereotrack.recording.cycle_record import WATCHDOG_STATES, CycleLayout
 from stereotrack.recording.ring import SharedRing
 
-__all__ = ["LOG_ROW_BYTES", "LeaderTap", "RingLogHandler", "SessionTap", "decode_log_row"]
+__all__ = ["LOG_ROW_BYTES", "LeaderTap", "RingLogHandler", "SessionTap", "decode_log_row",
+           "row_packer"]
 
 LOG_ROW_BYTES = 512
 _NAN3 = (math.nan, math.nan, math.nan)
-_WATCHDOG_CODE = {s: float(i) for i, s in enumerate(WATCHDOG_STATES)}
+_NAN9 = _NAN3 * 3
+"""Clamps, watchdog, pointing error, the estimated target and its velocity: none in a
+monitored leader's row."""
+_WATCHDOG_CODE = {s.value: float(i) for i, s in enumerate(WATCHDOG_STATES)}
 
 
 class SessionTap:
@@ -41,7 +48,7 @@ class SessionTap:
         self.ring = ring
         self.layout = layout
         self.target = target
-        self._row = layout.empty_row()
+        self._pack = row_packer(layout)
         self._last: Any = None
         self._answered = 0
 
@@ -50,35 +57,37 @@ class SessionTap:
         if last is None or last is self._last:
             return
         self._last = last
-        L, row = self.layout, self._row
-        row[L.T_S] = last.t_s
-        row[L.IPOC] = float(last.ipoc)
-        row[L.Q_MEASURED] = last.q_measured_rad
-        row[L.Q_COMMAND] = last.q_command_rad
-        row[L.CLAMPS] = float(int(last.clamped))
-        row[L.WATCHDOG] = _WATCHDOG_CODE.get(last.watchdog, math.nan)
-        row[L.ERROR] = last.angle_error_rad
-        if self.target:
-            used = session.target_used
-            if used is None:
-                row[L.P_ESTIMATED] = row[L.P_DOT] = row[L.P_MEASURED] = _NAN3
-            else:
-                row[L.P_ESTIMATED] = used.p_m
-                row[L.P_DOT] = _NAN3 if used.p_dot_m_s is None else used.p_dot_m_s
-                measured = getattr(session.source, "measured", used)
-                row[L.P_MEASURED] = _NAN3 if measured is None else measured.p_m
+        ring = self.ring
+        offset = ring.reserve()
+        if offset < 0:
+            return
         stats = session.stats
         if stats.answered != self._answered:
             self._answered = stats.answered
-            row[L.REPLY_NS] = float(stats.reply_ns.last())
-            row[L.HANDLER_NS] = float(stats.handler_ns.last())
-            row[L.ANSWERED] = 1.0
+            reply, handler, answered = stats.reply_last_ns, stats.handler_last_ns, 1.0
         else:
-            row[L.ANSWERED] = 0.0
+            reply = handler = math.nan
+            answered = 0.0
         link = session.link
-        row[L.DELAY] = math.nan if link.delay_last is None else float(link.delay_last)
-        row[L.LOST] = float(link.lost)
-        self.ring.push(row)
+        delay = link.delay_last
+        try:
+            p_est = p_dot = p_meas = _NAN3
+            if self.target and (used := session.target_used) is not None:
+                p_est = used.p_m.tolist()  # numpy (3,): tolist is 8x faster than *array
+                if used.p_dot_m_s is not None:
+                    p_dot = used.p_dot_m_s.tolist()
+                measured = getattr(session.source, "measured", used)
+                if measured is not None:
+                    p_meas = p_est if measured is used else measured.p_m.tolist()
+            self._pack(ring.buffer, offset, last.t_s, last.ipoc, *last.q_measured_rad,
+                       *last.q_command_rad, last.clamped,
+                       _WATCHDOG_CODE.get(last.watchdog._value_, math.nan),
+                       last.angle_error_rad, *p_est, *p_dot, *p_meas, reply, handler,
+                       math.nan if delay is None else delay, link.lost, answered)
+        except (struct.error, TypeError, AttributeError):  # the wrong shape: dropped, counted
+            ring.count_drop()
+            return
+        ring.commit()
 
 
 class LeaderTap:
@@ -87,18 +96,31 @@ class LeaderTap:
     def __init__(self, ring: SharedRing, layout: CycleLayout) -> None:
         self.ring = ring
         self.layout = layout
-        self._row = layout.empty_row()
+        self._pack = row_packer(layout)
+        self._nan_q = (math.nan,) * layout.n_joints
 
     def __call__(self, msg: Any, t_s: float, reply_ns: int | None, p_m: Any) -> None:
-        L, row = self.layout, self._row
-        row[L.T_S] = t_s
-        row[L.IPOC] = float(msg.ipoc)
-        row[L.Q_MEASURED] = [math.radians(v) for v in msg.aipos_deg]
-        row[L.P_MEASURED] = _NAN3 if p_m is None else p_m
-        row[L.ANSWERED] = 0.0 if reply_ns is None else 1.0
-        row[L.REPLY_NS] = math.nan if reply_ns is None else float(reply_ns)
-        row[L.DELAY] = math.nan if msg.delay is None else float(msg.delay)
-        self.ring.push(row)
+        ring = self.ring
+        offset = ring.reserve()
+        if offset < 0:
+            return
+        delay = msg.delay
+        try:
+            self._pack(ring.buffer, offset, t_s, msg.ipoc, *map(math.radians, msg.aipos_deg),
+                       *self._nan_q, *_NAN9, *(_NAN3 if p_m is None else p_m.tolist()),
+                       math.nan if reply_ns is None else reply_ns, math.nan,
+                       math.nan if delay is None else delay, math.nan,
+                       0.0 if reply_ns is None else 1.0)
+        except (struct.error, TypeError, AttributeError):  # the wrong shape: dropped, counted
+            ring.count_drop()
+            return
+        ring.commit()
+
+
+def row_packer(layout: CycleLayout) -> Any:
+    """``pack_into(buffer, offset, *values)`` of one row: ``width`` native float64 values
+    straight into the ring's slot (ints, bools and numpy scalars become their float)."""
+    return struct.Struct(f"={layout.width}d").pack_into
 
 
 class RingLogHandler(logging.Handler):

@@ -1,7 +1,8 @@
 """The recorder's writer: ring rows in, MCAP messages out (in a process of its own).
 
 :func:`writer_main` runs in the recorder's process (started by
-:class:`~stereotrack.recording.recorder.Recorder`, at a lower scheduling priority, ``nice``):
+:class:`~stereotrack.recording.recorder.Recorder`; under ``SCHED_IDLE`` and off the server's
+CPU: :mod:`stereotrack.recording.writer_placement`):
 every ``poll_s`` it drains each robot's ring and the log ring, turns each row into its messages
 (:mod:`stereotrack.recording.cycle_record`), adds the link transforms of both robots at
 ``tf_rate_hz`` and the follower camera's picture at ``image_rate_hz`` (computed here, from the
@@ -18,7 +19,6 @@ import base64
 import contextlib
 import logging
 import math
-import os
 import signal
 import time
 from collections.abc import Mapping
@@ -35,6 +35,7 @@ from stereotrack.recording.ring import RingSpec, SharedRing
 from stereotrack.recording.schemas import cycle_topic, rsi_topic
 from stereotrack.recording.taps import decode_log_row
 from stereotrack.recording.transforms import LinkTransforms, time_fields
+from stereotrack.recording.writer_placement import WriterPlacement
 
 __all__ = ["RecorderOptions", "RecordingWriter", "StreamSpec", "WriterReport", "writer_main"]
 
@@ -62,6 +63,12 @@ class RecorderOptions:
     """A reply latency above this is marked late (the server's own threshold)."""
     nice: int = 10
     """The writer process's scheduling niceness (the loop keeps the CPU first)."""
+    idle: bool = True
+    """Run the writer under SCHED_IDLE (Linux; :mod:`stereotrack.recording.writer_placement`)."""
+    server_cpu: int | None = None
+    """The CPU the server is pinned to: the writer runs on the others (None: not pinned)."""
+    catch_up_fill: float = 0.5
+    """A ring this full (fraction): the writer leaves SCHED_IDLE until it has caught up."""
 
     def __post_init__(self) -> None:
         for name in ("tf_rate_hz", "image_rate_hz"):
@@ -72,6 +79,9 @@ class RecorderOptions:
             raise InvalidInputError("capacity", "an integer >= 16 rows", repr(self.capacity))
         if not (math.isfinite(self.poll_s) and 0.001 <= self.poll_s <= 5.0):
             raise InvalidInputError("poll_s", "a time in [0.001, 5] s", f"{self.poll_s}")
+        if not (math.isfinite(self.catch_up_fill) and 0.0 < self.catch_up_fill < 1.0):
+            raise InvalidInputError("catch_up_fill", "a fraction in (0, 1)",
+                                    f"{self.catch_up_fill}")
 
 
 class StreamSpec(NamedTuple):
@@ -96,6 +106,8 @@ class WriterReport(NamedTuple):
     closed: bool
     cpu_s: float = 0.0
     """CPU time the writer used (its process; 0 in the recorder's own process)."""
+    placement: str = ""
+    """Where the writer ran (``"SCHED_IDLE, CPUs 1"``; empty in the recorder's own process)."""
 
 
 class RecordingWriter:
@@ -187,6 +199,11 @@ class RecordingWriter:
         self.sink.write("/recorder/status", self.t_ns(t_s), {
             "t_s": t_s, "dropped": dropped, "dropped_total": sum(dropped.values())})
 
+    def fullest(self) -> float:
+        """The fullest ring's fill now (0..1)."""
+        rings = [*self.rings.values(), *(() if self.log_ring is None else (self.log_ring,))]
+        return max((r.fill / r.capacity for r in rings), default=0.0)
+
     def dropped(self) -> dict[str, int]:
         out = {role: ring.dropped for role, ring in self.rings.items()}
         if self.log_ring is not None:
@@ -277,15 +294,17 @@ class RecordingWriter:
 def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec | None,
                 options: RecorderOptions, clock_offset_ns: int,
                 metadata: Mapping[str, Mapping[str, str]], conn: Any) -> None:
-    """The writer process (module docstring). Messages on ``conn``: ("metadata", name, dict),
-    ("attach", name, media type, bytes), ("stop",); it answers "ready" once the file is open
-    and its :class:`WriterReport` at the end."""
+    """The writer process (module docstring), placed by
+    :class:`~stereotrack.recording.writer_placement.WriterPlacement` (SCHED_IDLE, off the
+    server's CPU). Messages on ``conn``: ("metadata", name, dict), ("attach", name, media type,
+    bytes), ("finishing",) (the run is over: leave SCHED_IDLE), ("stop",); it answers "ready"
+    once the file is open and its :class:`WriterReport` at the end."""
     # Ctrl-C and SIGTERM reach the whole process group: the run brakes to rest on them and is
     # still recorded; the writer ends on "stop", or when the recorder's process is gone
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    with contextlib.suppress(OSError):
-        os.nice(options.nice)
+    placement = WriterPlacement(options.nice, options.idle, options.server_cpu)
+    placement.apply()
     writer = RecordingWriter(path, streams, options, clock_offset_ns, log_ring)
     for name, values in metadata.items():
         writer.sink.metadata(name, dict(values))
@@ -299,15 +318,20 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
                     break
                 if msg[0] == "stop":
                     break
+                if msg[0] == "finishing":
+                    placement.finishing()
                 if msg[0] == "metadata":
                     writer.drain()
                     writer.sink.metadata(msg[1], msg[2])
                 elif msg[0] == "attach":
                     writer.sink.attach(msg[1], msg[2], msg[3], writer.t_ns(
                         max(writer._t_latest, 0.0)))
+            placement.fill(writer.fullest(), options.catch_up_fill)
             writer.drain()
+        placement.finishing()
         writer.drain()
     finally:
-        report = writer.close()._replace(cpu_s=time.process_time())
+        report = writer.close()._replace(cpu_s=time.process_time(),
+                                         placement=placement.describe())
     with contextlib.suppress(BrokenPipeError, OSError):
         conn.send(report)

@@ -129,10 +129,15 @@ class SessionStats:
         self.robot_decimals: int | None = None
         self.aspos_reading = "not sent"
         self.aspos_misfits = 0
+        self.reply_last_ns = 0
+        """The newest reply latency (a recording's tap reads it: a plain int)."""
+        self.handler_last_ns = 0
         self._period_ns = int(self.period_s * 1e9)
 
     def reply(self, reply_ns: int, handler_ns: int, sendto_ns: int = 0) -> None:
         self.answered += 1
+        self.reply_last_ns = reply_ns
+        self.handler_last_ns = handler_ns
         self.reply_ns.add(reply_ns)
         self.handler_ns.add(handler_ns)
         self.sendto_ns.add(sendto_ns)

@@ -1,0 +1,118 @@
+"""Where and when the recorder's writer process runs: out of the real-time loop's way.
+
+* policy: ``SCHED_IDLE`` (Linux): the writer runs only on a CPU that no ordinary or real-time
+  task wants at that moment, and any waking task preempts it at once; besides, ``nice``
+  (``RecorderOptions.nice``, 10), its priority where ``SCHED_IDLE`` is not available and while
+  it catches up;
+* CPUs: when the server runs pinned to a CPU (``--cpu N``: ``ServerOptions.cpu``), the writer is
+  pinned to all the other CPUs it may use (none left: it stays where it is, with a warning);
+* catching up: on a machine kept busy by other work, ``SCHED_IDLE`` can starve the writer.
+  When a ring is over ``catch_up_fill`` full (default half: 130 s of a 4 ms cycle) the writer
+  returns to ``SCHED_OTHER`` at its nice value until its rings are drained, and it does so for
+  good at the end of the run, to finish the file promptly. A ring never blocks the loop either
+  way: a full ring drops and counts (:mod:`stereotrack.recording.ring`).
+
+Where a setting is not available (not Linux, not permitted) it logs a warning and the writer
+runs as before; :attr:`WriterPlacement.policy` and :attr:`WriterPlacement.cpus` say what holds.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+__all__ = ["WriterPlacement"]
+
+log = logging.getLogger(__name__)
+
+
+class WriterPlacement:
+    """Args: nice: the writer's niceness; idle: use ``SCHED_IDLE``; server_cpu: the CPU the
+    server is pinned to (None: not pinned)."""
+
+    def __init__(self, nice: int, idle: bool, server_cpu: int | None) -> None:
+        self.nice = nice
+        self.idle_wanted = idle
+        self.server_cpu = server_cpu
+        self.policy = "ordinary"
+        """``"idle"`` (SCHED_IDLE), ``"ordinary"`` (SCHED_OTHER at :attr:`nice`)."""
+        self.cpus: tuple[int, ...] | None = None
+        """The CPUs the writer is pinned to (None: not pinned)."""
+        self.catch_ups = 0
+        """Times it left SCHED_IDLE to catch up with a filling ring."""
+        self._finished = False
+
+    def apply(self) -> None:
+        """In the writer process, before it opens the file: nice, CPUs, then SCHED_IDLE."""
+        try:
+            os.nice(self.nice)
+        except OSError as exc:
+            log.warning("recorder: could not set nice %d: %s", self.nice, exc)
+        self._pin()
+        if self.idle_wanted:
+            self._set_idle(True)
+
+    def _pin(self) -> None:
+        if self.server_cpu is None:
+            return
+        if not hasattr(os, "sched_setaffinity"):
+            log.warning("recorder: CPU affinity is not available on this platform: the writer "
+                        "may share the server's CPU %d", self.server_cpu)
+            return
+        others = sorted(os.sched_getaffinity(0) - {self.server_cpu})
+        if not others:
+            log.warning("recorder: no CPU besides the server's CPU %d: the writer shares it",
+                        self.server_cpu)
+            return
+        try:
+            os.sched_setaffinity(0, others)
+        except OSError as exc:
+            log.warning("recorder: could not pin the writer to CPUs %s: %s", others, exc)
+            return
+        self.cpus = tuple(others)
+
+    def _set_idle(self, idle: bool) -> bool:
+        if not hasattr(os, "SCHED_IDLE"):
+            log.warning("recorder: SCHED_IDLE is not available on this platform: the writer "
+                        "runs at nice %d", self.nice)
+            self.idle_wanted = False
+            return False
+        policy = os.SCHED_IDLE if idle else os.SCHED_OTHER
+        try:
+            os.sched_setscheduler(0, policy, os.sched_param(0))
+        except OSError as exc:
+            log.warning("recorder: could not switch the writer to %s: %s",
+                        "SCHED_IDLE" if idle else "SCHED_OTHER", exc)
+            if idle:
+                self.idle_wanted = False
+            return False
+        self.policy = "idle" if idle else "ordinary"
+        return True
+
+    def fill(self, fraction: float, catch_up_fill: float) -> None:
+        """The rings' fullest fill (0..1) now: leave SCHED_IDLE above ``catch_up_fill``, go
+        back to it once drained (below an eighth of that)."""
+        if not self.idle_wanted or self._finished:
+            return
+        if self.policy == "idle" and fraction > catch_up_fill:
+            if self._set_idle(False):
+                self.catch_ups += 1
+                log.warning("recorder: a ring is %.0f %% full: the writer leaves SCHED_IDLE "
+                            "to catch up (nice %d)", 100 * fraction, self.nice)
+        elif self.policy == "ordinary" and fraction < catch_up_fill / 8:
+            self._set_idle(True)
+
+    def finishing(self) -> None:
+        """The run is over: an ordinary priority (nice) to drain and finish the file."""
+        self._finished = True
+        if self.policy == "idle":
+            self._set_idle(False)
+
+    def describe(self) -> str:
+        """``"SCHED_IDLE, CPUs 1"``, ``"nice 10"``: what held during the run."""
+        what = "SCHED_IDLE" if self.idle_wanted else f"nice {self.nice}"
+        if self.catch_ups:
+            what += f" (left it {self.catch_ups} time(s) to catch up)"
+        if self.cpus is not None:
+            what += ", CPUs " + ",".join(str(c) for c in self.cpus)
+        return what
