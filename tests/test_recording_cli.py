@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from stereotrack.cli.main import main
@@ -16,7 +17,8 @@ def demo_recording(tmp_path_factory):
     """``rsi demo`` for 3 s over loopback, recorded (its figures in --stats-json)."""
     d = tmp_path_factory.mktemp("demo")
     code = main(["rsi", "demo", "--duration-s", "3", "--record", str(d / "demo.mcap"),
-                 "--stats-json", str(d / "stats.json")])
+                 "--stats-json", str(d / "stats.json"), "--reply-samples",
+                 str(d / "reply.npy")])
     assert code in (0, 1)  # 1: a timing check failed on this shared machine; not our concern
     return d / "demo.mcap", json.loads((d / "stats.json").read_text())
 
@@ -34,6 +36,18 @@ def test_the_demo_recording_has_every_cycle_of_both_robots(demo_recording, capsy
     assert 0.0 < out["duration_s"] < 3.0 + 1.5  # a loaded machine may end the run early
     assert set(out["pointing_error_deg"]) == {"max", "rms"}
     assert out["pointing_error_deg"]["max"] >= out["pointing_error_deg"]["rms"] > 0
+
+
+def test_the_reply_samples_are_the_recorded_reply_latencies(demo_recording):
+    """``--reply-samples``: the server's reply latency of each answer to the follower, the same
+    values, in the same order, as the recording's /follower/rsi messages."""
+    path, stats = demo_recording
+    samples_us = np.load(path.with_name("reply.npy"))
+    recorded = read_recording(path).trace("follower").reply_latency_us
+    assert samples_us.shape == (stats["server"]["answered"],)
+    np.testing.assert_allclose(samples_us, recorded[np.isfinite(recorded)], rtol=0, atol=1e-3)
+    assert np.percentile(samples_us, 99) == pytest.approx(
+        stats["server"]["reply_latency"]["p99_us"])
 
 
 def test_replay_agrees_with_the_demo(demo_recording, capsys):

@@ -296,6 +296,9 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
     p.add_argument("--speed-fraction", type=float, default=0.5)
     p.add_argument("--stats-json", type=Path, default=None, metavar="PATH",
                    help="write every figure as JSON")
+    p.add_argument("--reply-samples", type=Path, default=None, metavar="PATH.npy",
+                   help="write the server's reply latency of every answer to the follower "
+                   "[us] as a NumPy array (percentiles pooled over runs)")
     _realtime_options(p, who="the server and both emulated robots")
     add_record_argument(p)
 
@@ -396,6 +399,8 @@ def _run_cell(args: argparse.Namespace, live_every: int, demo: bool = False) -> 
 
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
+    if args.reply_samples is not None:
+        output_file(args.reply_samples, "--reply-samples")
     view = getattr(args, "view", False)
     printed = [-1]
     with ExitStack() as stack:
@@ -422,6 +427,11 @@ def _run_cell(args: argparse.Namespace, live_every: int, demo: bool = False) -> 
     print(report.format_text(timing_as_information=demo))
     if args.stats_json is not None:
         args.stats_json.write_text(json.dumps(report.to_dict(), indent=2))
+    if args.reply_samples is not None and report.reply_samples_ns is not None:
+        import numpy as np
+
+        with args.reply_samples.open("wb") as f:  # the name as given (np.save adds .npy)
+            np.save(f, report.reply_samples_ns / 1e3)
     checks = report.safety_checks() if demo else report.checks()
     return 0 if all(checks.values()) else 1
 

@@ -36,6 +36,7 @@ import logging
 import math
 import multiprocessing as mp
 import os
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
@@ -164,6 +165,9 @@ class CellReport:
     without ``echo_block_s``); ``follower`` is then its ``server`` part."""
     echo_answerer: EchoReport | None = None
     """The echo process's own counts."""
+    reply_samples_ns: Any = None
+    """The server's reply latency of each answer to the follower [ns] (int64 array, as its
+    statistics hold them; percentiles pooled over runs: ``--reply-samples``)."""
 
     def stall_attribution(self) -> StallAttribution | None:
         """The robots' late cycles against the witnessed stalls (None without the witness)."""
@@ -390,12 +394,14 @@ def run_cell(config: CellConfig,
                     raise StereotrackError("the echo process did not start")
                 follower_echo = (echo_at, config.blocks_s())
             # the leader's clock runs half a cycle after the follower's: two controllers do not
-            # share a clock, and datagrams arriving together would queue behind each other
+            # share a clock, and datagrams arriving together would queue behind each other;
+            # from one epoch, so that the phase is exactly that whenever each process starts
+            epoch_s = time.perf_counter()
             for role, cfg, phase in (("follower", follower_cfg, 0.0),
                                      ("leader", leader_cfg, T / 2)):
                 procs[role] = start_process(ctx, emulator_main, f"rsi-{role}", (
                     cfg, targets[role], go, stop), (config.duration_s + 30.0, config.rt_priority,
-                                                     phase, config.cpu,
+                                                     phase, config.cpu, epoch_s,
                                                      *(follower_echo if role == "follower"
                                                        else ())))
             for cpu in witness_cpus() if config.stall_watch else []:
@@ -417,6 +423,7 @@ def run_cell(config: CellConfig,
             summary = server.run(on_start=go.set, on_live=live, live_interval_s=live_interval_s,
                                  should_stop=lambda: not follower_proc.is_alive())
             cpu_after = snapshot(pids)
+            reply_samples_ns = server.session.stats.reply_ns.values_ns().copy()
             if recorder is not None:
                 recorder.finish_server(server, summary)
             go.set()
@@ -436,4 +443,5 @@ def run_cell(config: CellConfig,
     echo_answerer = reports.get("echo")
     return CellReport(config, summary, follower, reports["leader"], tuple(trace),
                       cpu_usage(cpu_before, cpu_after), stalls, echo,
-                      echo_answerer if isinstance(echo_answerer, EchoReport) else None)
+                      echo_answerer if isinstance(echo_answerer, EchoReport) else None,
+                      reply_samples_ns)

@@ -20,9 +20,11 @@ START_TIMEOUT_S = 60.0
 
 def emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, stop: Any,
                    conn: Any, max_duration_s: float, rt_priority: int | None,
-                   phase_s: float, cpu: int | None, echo: tuple[str, int] | None = None,
+                   phase_s: float, cpu: int | None, epoch_s: float | None = None,
+                   echo: tuple[str, int] | None = None,
                    blocks_s: tuple[float, ...] = (0.0,)) -> None:
-    """One emulated robot; with ``echo``, in blocks alternating between target and echo."""
+    """One emulated robot (its ticks at ``epoch_s + phase_s + k T``); with ``echo``, in blocks
+    alternating between target and echo."""
     from stereotrack.rsi.emulation.emulator import (
         build_emulated_robot,
         run_emulator,
@@ -37,11 +39,12 @@ def emulator_main(config: EmulatorConfig, target: tuple[str, int], go: Any, stop
     if echo is None:
         conn.send(run_emulator(emulated, target, duration_s=max_duration_s,
                                should_stop=stop.is_set, rt_priority=rt_priority,
-                               phase_s=phase_s, cpu=cpu))
+                               phase_s=phase_s, cpu=cpu, epoch_s=epoch_s))
         return
     conn.send(run_emulator_alternating(emulated, target, echo, blocks_s,
                                        duration_s=max_duration_s, should_stop=stop.is_set,
-                                       rt_priority=rt_priority, phase_s=phase_s, cpu=cpu))
+                                       rt_priority=rt_priority, phase_s=phase_s, cpu=cpu,
+                                       epoch_s=epoch_s))
 
 
 def echo_main(formatter: SenFormatter, stop: Any, conn: Any, rt_priority: int | None,

@@ -196,12 +196,15 @@ def run_emulator(
     rt_priority: int | None = None,
     phase_s: float = 0.0,
     cpu: int | None = None,
+    epoch_s: float | None = None,
 ) -> EmulatorReport:
     """Run until RSI stops, ``duration_s`` has passed, or ``should_stop()`` (checked each
     cycle) says so; returns the robot's report. ``phase_s`` delays the first tick (two real
     controllers do not share a clock). A cycle left unanswered when ``should_stop()`` turns true
     during it is abandoned, not counted late (the server of a cell stops before its leader).
-    ``cpu``: run on this CPU only."""
+    ``cpu``: run on this CPU only. ``epoch_s``: the ticks fall on ``epoch_s + phase_s + k T``
+    (``perf_counter`` time, shared by the processes of one machine), so that robots started
+    apart keep exactly their phases (None: ``phase_s`` from now)."""
     _check_duration(duration_s)
     _check_target("target", target)
     T = emulated.period_s
@@ -212,12 +215,22 @@ def run_emulator(
             realtime_priority(rt_priority):
         log.info("emulated robot at %s:%d -> %s:%d, %g ms cycle", *ep.address, *target,
                  T * 1e3)
-        t0 = time.perf_counter() + phase_s
+        t0 = first_tick(T, phase_s, epoch_s)
         _cycles(ep, emulated, target, rtt, T, t0, 0, end_s, should_stop)
     report = dataclasses.replace(emulated.report(rtt.percentiles()), clock_start_s=t0)
     if report.fault:
         log.error("emulated robot fault: %s", report.fault)
     return report
+
+
+def first_tick(period_s: float, phase_s: float, epoch_s: float | None) -> float:
+    """The first tick: ``now + phase_s``, or with an epoch the first ``epoch_s + phase_s + k
+    period_s`` (k integer) not before now."""
+    now = time.perf_counter()
+    if epoch_s is None:
+        return now + phase_s
+    t0 = epoch_s + phase_s
+    return t0 + max(0, math.ceil((now - t0) / period_s)) * period_s
 
 
 def run_emulator_alternating(
@@ -232,6 +245,7 @@ def run_emulator_alternating(
     rt_priority: int | None = None,
     phase_s: float = 0.0,
     cpu: int | None = None,
+    epoch_s: float | None = None,
 ) -> EchoComparison:
     """Run on one clock in blocks starting at ``blocks_s`` (robot time; :func:`echo_blocks`),
     answered by ``server`` (even blocks) and ``echo`` (odd), each block a new RSI session
@@ -257,7 +271,7 @@ def run_emulator_alternating(
             realtime_priority(rt_priority):
         log.info("emulated robot at %s:%d -> server %s:%d / echo %s:%d in %d blocks, %g ms "
                  "cycle", *ep.address, *server, *echo, len(starts), T * 1e3)
-        t0 = time.perf_counter() + phase_s
+        t0 = first_tick(T, phase_s, epoch_s)
         k = 0
         for i, start_s in enumerate(starts):
             name = ANSWERERS[i % 2]
