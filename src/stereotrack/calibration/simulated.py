@@ -83,7 +83,8 @@ class SimulatedCalibration:
                                  if not r.used and r.reason.startswith("outlier")],
             "not_found": [r.name for r in s.residuals
                           if not r.used and not r.reason.startswith("outlier")],
-            "live": None if self.live is None else {
+            "live": None if self.live is None else self.live.to_dict()
+            if hasattr(self.live, "to_dict") else {
                 "duration_s": self.live.duration_s, "in_view_share": self.live.in_view_share,
                 "max_aim_error_deg": self.live.max_reach_error_deg},
         }
@@ -115,12 +116,17 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
                          intensity_noise: float = 0.0, intrinsic_error: float = 0.0,
                          errors: DrawnErrors | None = None, pointing: bool = True,
                          tracking_duration_s: float | None = None,
-                         save_images: Path | None = None, live: bool = False
+                         save_images: Path | None = None, live: bool = False,
+                         over_rsi: bool = False, rsi_settings: Any = None
                          ) -> SimulatedCalibration:
     """Module docstring. ``pointing=False`` skips the tracking runs (their fields None);
     ``save_images`` keeps the pictures and joints there (:mod:`stereotrack.calibration.dataset`);
     ``live`` drives both robots from their start poses through the planned ones and takes the
-    pictures at rest (:mod:`stereotrack.calibration.live`) instead of placing them there.
+    pictures at rest (:mod:`stereotrack.calibration.live`) instead of placing them there;
+    with ``over_rsi`` too, over the emulated RSI robots and stereotrack's RSI sessions
+    (:mod:`stereotrack.calibration.rsi_live`, ``rsi_settings`` its
+    :class:`~stereotrack.calibration.rsi_live.RsiLiveSettings`), the pictures rendered at the
+    joints measured over RSI.
     """
     from stereotrack.cell import default_cell_file
 
@@ -135,10 +141,16 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
                                                 errors.camera_error_deg))
     believed_f, believed_l = model.follower(model.Z_nominal), model.leader(model.X_nominal)
     true_f, true_l = model.follower(Z_true), model.leader(X_true)
-    poses = plan_poses(believed_f, believed_l, np.radians(cell.follower.start_deg),
-                       np.radians(cell.leader.start_deg), cell.marker, cell.intrinsics,
-                       cell.intrinsics.T_camera_optical(), np.array(cell.operator.workspace_min_m),
-                       np.array(cell.operator.workspace_max_m), n_images, seed)
+    if live and over_rsi:  # the RSI correction cannot leave its window about the start
+        from stereotrack.calibration.rsi_live import plan_rsi_poses
+
+        poses = plan_rsi_poses(cell, believed_f, believed_l, n_images, seed)
+    else:
+        poses = plan_poses(believed_f, believed_l, np.radians(cell.follower.start_deg),
+                           np.radians(cell.leader.start_deg), cell.marker, cell.intrinsics,
+                           cell.intrinsics.T_camera_optical(),
+                           np.array(cell.operator.workspace_min_m),
+                           np.array(cell.operator.workspace_max_m), n_images, seed)
     true_intr = cell.intrinsics
     if intrinsic_error:
         true_intr = replace(true_intr, fx_px=true_intr.fx_px * (1 + intrinsic_error),
@@ -147,8 +159,15 @@ def simulate_calibration(cell: Any = None, seed: int = 0, n_images: int = 20,
                             cy_px=true_intr.cy_px + 100 * intrinsic_error)
     renderer = MarkerImageRenderer(true_f, true_l, cell.marker, true_intr,
                                    ImageDefects(noise_px, blur_px, intensity_noise), seed)
-    drive = None
-    if live:
+    drive: Any = None
+    if live and over_rsi:
+        from stereotrack.calibration.image_source import RenderedImages
+        from stereotrack.calibration.rsi_live import run_live_rsi
+
+        drive = run_live_rsi(cell, poses, RenderedImages(renderer), follower=believed_f,
+                             leader=believed_l, emulated=True, settings=rsi_settings)
+        frames = list(drive.frames)
+    elif live:
         from stereotrack.calibration.live import drive_poses
 
         drive = drive_poses(poses, believed_f, believed_l, cell.marker, cell.intrinsics,

@@ -29,10 +29,26 @@ def register_calibrate(cell: argparse._SubParsersAction) -> None:
                       "camera 5 mm and 1 deg off, in seeded random directions); --images N "
                       "is then the number of pictures (default 20)")
     c.add_argument("--live", action="store_true",
-                   help="drive the simulated cell (the drawn errors of --simulate as its "
-                   "truth): the leader through the planned poses, the follower keeping the "
-                   "marker in view under its pointing controller, a picture at each pose at "
-                   "rest (the simulator's robots in process, not the RSI emulators)")
+                   help="drive the robots over RSI (stereotrack's RSI sessions, as cell run): "
+                   "the leader through the planned poses (its safety layer, on the real cell "
+                   "only while the operator's enabling input is held), the follower keeping "
+                   "the marker in view under its pointing controller, a picture at each pose "
+                   "once both are at rest, at the joints they report; the cell file's robots "
+                   "at its addresses (needs --camera), or with --simulated the emulated ones")
+    c.add_argument("--simulated", action="store_true",
+                   help="with --live: the emulated RSI robots on loopback, each in a process "
+                   "of its own (the drawn errors of --simulate as their cell's truth, the "
+                   "pictures rendered at the joints measured over RSI)")
+    c.add_argument("--in-process", action="store_true",
+                   help="with --live: the simulator's robots in this process instead (no RSI; "
+                   "--simulate --live means the same)")
+    c.add_argument("--camera", default=None, metavar="MODULE:FACTORY",
+                   help="--live on the real cell: the frame grabber, a Python callable "
+                   "FACTORY(cell) in MODULE returning a stereotrack.calibration.image_source."
+                   "ImageSource (none is built in)")
+    c.add_argument("--local", action="store_true",
+                   help="--live on the real cell: accept datagrams from any sender (emulated "
+                   "robots on this machine)")
     c.add_argument("--images", default=None, metavar="DIR|N",
                    help="a folder of pictures with both robots' joints (NAME.png + NAME.json, "
                    "or joints.csv; see stereotrack.calibration.dataset); with --simulate: how "
@@ -87,9 +103,12 @@ def _check(args: argparse.Namespace) -> None:
     d = args.tracking_duration_s
     if d is not None and not (math.isfinite(d) and 0.0 <= d <= 600.0):
         raise InvalidInputError("--tracking-duration-s", "0..600 s", f"{d}")
-    if args.live:
+    from stereotrack.cli.cell_calibrate_live import live_mode
+
+    args.mode = live_mode(args)
+    if args.mode in ("in_process", "emulated_rsi"):
         args.simulate = True
-    if not args.simulate and args.images is None:
+    if not args.simulate and args.images is None and args.mode != "rsi":
         raise InvalidInputError("--images", "a folder of pictures (or --simulate)", "nothing")
 
 
@@ -102,7 +121,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.out is not None:
         output_file(args.out, "--out")
     cell = load_cell_file(args.cell)
-    simulated = None
+    simulated = drive = None
     if args.simulate:
         from stereotrack.calibration.render import ImageDefects
         from stereotrack.calibration.simulated import simulate_calibration
@@ -113,8 +132,13 @@ def _calibrate(args: argparse.Namespace) -> int:
             cell, seed=args.seed, n_images=_count(args.images), noise_px=args.noise_px,
             blur_px=args.blur_px, intensity_noise=args.intensity_noise,
             intrinsic_error=args.intrinsic_error, pointing=d != 0.0,
-            tracking_duration_s=d or None, save_images=args.save_images, live=args.live)
+            tracking_duration_s=d or None, save_images=args.save_images, live=args.live,
+            over_rsi=args.mode == "emulated_rsi")
         calibration = simulated.calibration
+    elif args.mode == "rsi":
+        from stereotrack.cli.cell_calibrate_live import calibrate_real_cell
+
+        calibration, drive = calibrate_real_cell(args, cell)
     else:
         from stereotrack.calibration.dataset import read_dataset
         from stereotrack.calibration.procedure import calibrate_frames
@@ -129,11 +153,18 @@ def _calibrate(args: argparse.Namespace) -> int:
         args.out.write_text(update.text, encoding="utf-8")
     if args.json:
         out = simulated.to_dict() if simulated is not None else {}
+        if drive is not None:
+            out["live"] = drive.to_dict()
         out.update(calibration_dict(calibration))
         out["cell_file_written"] = None if args.out is None else str(args.out)
         print(json.dumps(out, indent=2, allow_nan=True))
     else:
         print(calibration_text(calibration, simulated))
+        live = drive if drive is not None else getattr(simulated, "live", None)
+        if live is not None and hasattr(live, "to_dict"):
+            from stereotrack.cli.cell_calibrate_live import drive_text
+
+            print(drive_text(live))
         print(update.diff if update.diff else "(the cell file is unchanged)")
         print(f"calibrated cell file written to {args.out}" if args.out is not None
               else "calibrated cell file not written (--out PATH writes it)")

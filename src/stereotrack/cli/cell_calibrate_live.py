@@ -1,0 +1,114 @@
+"""``stereotrack cell calibrate --live``: which drive the options name, the real cell's drive
+(its preconditions first), and the drive's lines in the text output.
+
+    --images DIR                  pictures taken before                            "images"
+    --simulate                    the simulated cell, pictures placed at the poses "simulate"
+    --live --in-process           the simulator's robots in process (no RSI);      "in_process"
+      (--simulate --live)           the name it had first
+    --live --simulated            the emulated RSI robots on loopback              "emulated_rsi"
+    --live                        the cell file's robots over RSI                  "rsi"
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from typing import Any
+
+from stereotrack.errors import InvalidInputError
+
+__all__ = ["calibrate_real_cell", "drive_text", "live_mode"]
+
+
+def live_mode(args: argparse.Namespace) -> str:
+    """The drive the options name (module docstring); refuses contradictions."""
+    if not args.live:
+        for name in ("simulated", "in_process", "camera", "local"):
+            if getattr(args, name) not in (False, None):
+                raise InvalidInputError(f"--{name.replace('_', '-')}", "with --live",
+                                        "without --live")
+        return "simulate" if args.simulate else "images"
+    if args.simulated and (args.in_process or args.simulate):
+        raise InvalidInputError("--simulated", "--live --simulated (the emulated RSI robots) or "
+                                "--live --in-process (the simulator in process), not both",
+                                "both")
+    if args.in_process or args.simulate:
+        mode = "in_process"
+    elif args.simulated:
+        mode = "emulated_rsi"
+    else:
+        mode = "rsi"
+    if mode != "rsi":
+        for name in ("camera", "local"):
+            if getattr(args, name) not in (False, None):
+                raise InvalidInputError(f"--{name}", "--live on the real cell (without "
+                                        "--simulated or --in-process)", f"--{name}")
+    return mode
+
+
+def _camera(spec: str, cell: Any) -> Any:
+    module, sep, name = spec.partition(":")
+    if not sep or not module or not name:
+        raise InvalidInputError("--camera", "MODULE:FACTORY", repr(spec))
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise InvalidInputError("--camera", "an importable MODULE:FACTORY", f"{spec}: {exc}"
+                                ) from None
+    source = factory(cell)
+    if not all(callable(getattr(source, m, None)) for m in ("take", "frames", "close")):
+        raise InvalidInputError("--camera", "a factory returning an ImageSource (take, frames, "
+                                "close)", type(source).__name__)
+    return source
+
+
+def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
+    """The live drive over the cell file's robots, then the solve: (Calibration, RsiLiveDrive).
+    Refuses, before any socket is bound, without an enabling input (the dead-man: the cell
+    file's gamepad or keyboard, as ``cell run``) or without a camera."""
+    from stereotrack.calibration.cell_model import CellModel
+    from stereotrack.calibration.procedure import calibrate_frames
+    from stereotrack.calibration.rsi_live import plan_rsi_poses, run_live_rsi
+    from stereotrack.cell.run import operator_input
+    from stereotrack.cli.cell_calibrate import _count
+
+    if cell.operator.input == "scripted":
+        raise InvalidInputError("[operator] input", "gamepad or keyboard for --live on the real "
+                                "cell: the leader moves only while the operator's enabling "
+                                "input is held (the dead-man of cell run)", "scripted")
+    if args.camera is None:
+        raise InvalidInputError("--camera", "a frame grabber for --live on the real cell "
+                                "(MODULE:FACTORY returning an ImageSource; stereotrack has no "
+                                "camera driver; --live --simulated runs on the emulated cell)",
+                                "none")
+    model = CellModel(cell)
+    follower, leader = model.follower(model.Z_nominal), model.leader(model.X_nominal)
+    poses = plan_rsi_poses(cell, follower, leader, _count(args.images), args.seed)
+    source = _camera(args.camera, cell)
+    try:
+        operator = operator_input(cell)
+        try:
+            print(f"stereotrack cell calibrate --live: follower {cell.follower.server_ip}:"
+                  f"{cell.follower.port}, leader {cell.leader.server_ip}:{cell.leader.port}, "
+                  f"{len(poses)} poses; the leader moves while the enabling input is held",
+                  flush=True)
+            drive = run_live_rsi(cell, poses, source, follower=follower, leader=leader,
+                                 emulated=False, operator=operator, local=args.local)
+        finally:
+            operator.close()
+    finally:
+        source.close()
+    return calibrate_frames(cell, list(drive.frames), model), drive
+
+
+def drive_text(drive: Any) -> str:
+    """The drive's figures in a few lines."""
+    d = drive.to_dict()
+    lines = [f"live drive over {d['over']}: {d['pictures_taken']} pictures in "
+             f"{d['duration_s']:.1f} s, marker in view {d['in_view_share']:.1%} of the samples, "
+             f"aim error at the pictures at most {d['max_aim_error_deg']:.3f} deg"]
+    for role, r in d["robots"].items():
+        cycles = r.get("robot_cycles", r["datagrams"])
+        lines.append(f"  {role}: {cycles} cycles, {r['late_packets']} late, "
+                     f"{r['lost_robot_packets']} lost, clamps {r['clamps'] or 'none'}")
+    return "\n".join(lines)
