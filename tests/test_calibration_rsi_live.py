@@ -83,8 +83,9 @@ def test_pictures_taken_at_the_joints_measured_over_rsi(run) -> None:  # noqa: A
         for q, q_cmd in ((c.q_follower_rad, c.q_follower_command_rad),
                          (c.q_leader_rad, c.q_leader_command_rad)):
             worst = max(worst, float(np.max(np.abs(np.degrees(q - q_cmd)))))
-    # the robots apply the command rounded to 0.01 deg: what they report is not the command
-    assert 1e-6 < worst <= 0.006
+    # at rest on the command (the coordinator's rule), but the robots apply it rounded to
+    # 0.01 deg: what they report is not the command
+    assert 1e-6 < worst <= FAST.rest_tol_deg + 1e-9
 
 
 def test_leader_that_stops_answering_stops_the_drive(cell) -> None:  # noqa: ANN001

@@ -4,7 +4,8 @@ RSI loops that releases the leader's legs, takes the pictures and watches the ro
 Every ``tick_s`` it reads both sessions' last cycle. Pose j: it releases the leg (the
 follower's null-space goal first); once the leg's path has ended, ``settle_s`` has passed and
 every measured joint of both robots has stayed within ``rest_tol_deg`` over the last
-``rest_window_s`` (at rest), it takes the picture (:class:`~stereotrack.calibration.
+``rest_window_s``, from datagrams that kept coming, and each robot stands on its command within
+``rest_tol_deg`` (at rest), it takes the picture (:class:`~stereotrack.calibration.
 image_source.ImageSource`) with both robots' last datagrams' joints (their AIPos, not the
 commands), then releases the next leg; after the last picture it is done. It stops with
 :class:`LiveDriveError` when a robot's datagrams stop (none within ``connect_timeout_s`` of the
@@ -172,7 +173,7 @@ class Coordinator(threading.Thread):
         s = self.settings
         tol = math.radians(s.rest_tol_deg)
         t0 = time.perf_counter()
-        history: deque[tuple[float, np.ndarray]] = deque()
+        history: deque[tuple[float, Any, Any]] = deque()
         j = -1
         while not self._halt.wait(s.tick_s):
             now = time.perf_counter()
@@ -181,7 +182,7 @@ class Coordinator(threading.Thread):
                 continue
             f, ld = last["follower"], last["leader"]
             q_f, q_l = np.array(f.q_measured_rad), np.array(ld.q_measured_rad)
-            history.append((now, np.concatenate([q_f, q_l])))
+            history.append((now, f, ld))
             while history and history[0][0] < now - s.rest_window_s:
                 history.popleft()
             if j < 0:
@@ -207,10 +208,22 @@ class Coordinator(threading.Thread):
             history.clear()
 
     def _at_rest(self, history: deque, now: float, tol: float) -> bool:
-        if not history or history[0][0] > now - 0.9 * self.settings.rest_window_s:
+        """Both robots at rest over the window: their measured joints within ``tol``, from
+        datagrams that kept coming (a new one at least every other sample, each robot: a
+        stall of the data is not rest), and each on its command within ``tol`` at the end."""
+        w = self.settings.rest_window_s
+        if not history or history[0][0] > now - 0.9 * w:
             return False
-        Q = np.array([q for _, q in history])
-        return bool(np.all(Q.max(axis=0) - Q.min(axis=0) <= tol))
+        for i in range(len(self.sessions)):
+            records = [h[1 + i] for h in history]
+            if len({r.ipoc for r in records}) < 0.5 * len(records):
+                return False
+            Q = np.array([r.q_measured_rad for r in records])
+            last = records[-1]
+            if not (np.all(Q.max(axis=0) - Q.min(axis=0) <= tol) and np.all(
+                    np.abs(np.subtract(last.q_measured_rad, last.q_command_rad)) <= tol)):
+                return False
+        return True
 
     def _take(self, j: int, f: Any, ld: Any, q_f: np.ndarray, q_l: np.ndarray) -> None:
         name = f"live_{j:03d}"
