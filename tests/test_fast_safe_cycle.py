@@ -19,6 +19,7 @@ from stereotrack.fast.sim_loop import run_safe_follower_fast
 from stereotrack.sim import SimConfig, make_controller, paper_cell, simulate
 from stereotrack.sim.follower import run_follower
 from stereotrack.sim.scenarios import CROSSING_LEADER_BASE_M
+from stereotrack.sim.simulator import angle_errors_rad
 
 TOL = 1e-9
 
@@ -79,6 +80,16 @@ def test_compiled_loop_is_the_python_loop_with_the_reference(crossing):
     np.testing.assert_array_equal(fast.status, slow.status)
     assert (fast.mode == 2).any()  # the priority switch happened within these cycles
     np.testing.assert_allclose(fast.q_rad, run.q_rad[:K + 1], rtol=0, atol=1e-9)
+    # the angles the loop takes from the cycle's own camera pose: the reference's
+    p_true = run.p_world_m[:K + 1]
+    timed = run_safe_follower_fast(SafePointingController(make_controller(cell.follower, config),
+                                                          model),
+                                   run.q_rad[0], run.p_world_m[:K], None, q_leader,
+                                   p_true_world_m=p_true)
+    np.testing.assert_array_equal(timed.q_rad, fast.q_rad)
+    np.testing.assert_allclose(timed.angle_error_rad, angle_errors_rad(cell.follower,
+                                                                       timed.q_rad, p_true),
+                               rtol=0, atol=1e-12)
 
 
 def _box(robot, q, gap_m: float) -> CellBox:  # noqa: ANN001

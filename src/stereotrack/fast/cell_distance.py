@@ -16,8 +16,9 @@ the reference), from the arrays of :mod:`stereotrack.fast.collision_layout`:
    split into Jd = c[:n_follower] (m/rad) and the leader's share d_obs = c[n_follower:] .
    q_dot_leader (m/s): the reference's Jd_i and d_obs_i.
 
-``frames`` (J, 15) holds R_i (9), o_i (3), w_i (3); ``ends`` (G, 10) the capsules' world end
-points and midpoint (and 1 in column 9 once a capsule fixed in the world is placed);
+``frames`` (J, FRAME_WIDTH) holds R_i (9), o_i (3), w_i (3) and the state between calls;
+``ends`` (G, 10) the capsules' world end points and midpoint (and 1 in column 9 once a capsule
+fixed in the world is placed);
 ``out`` (P, 11) per pair: d, a (3), b (3), n (3), 1 where exact.
 """
 
@@ -47,7 +48,21 @@ from stereotrack.fast.segment_distance import (
 )
 from stereotrack.fast.workspace import borrowed
 
+F_Q, F_MOTION, FRAME_WIDTH = 15, 16, 17
+"""``frames`` columns after the frame (15): the joint's q at the last call, its chain's motion
+since then (m); the width."""
+S_VALID, S_BEST, SCRATCH_SIZE = 8, 9, 10
+"""``scratch`` after the box query's 8: 1 once a call has filled ``out``, that call's closest
+pair; the size."""
+J_LEVER, J_AXIS, J_IDENTITY = 16, 17, 18
+"""``joints`` columns (:mod:`stereotrack.fast.collision_layout`): the joint's lever L, its axis
+code (+-k for +-e_k, 0 another axis), 1 where its placement rotation is the identity."""
+_SLACK_M = 1e-12
+"""Taken off every carried bound per call as well, above the rounding of the subtraction."""
+
 __all__ = [
+    "FRAME_WIDTH",
+    "SCRATCH_SIZE",
     "cell_distances_into",
     "clearance_batch",
     "clearance_batch_parallel",
@@ -59,7 +74,12 @@ __all__ = [
 
 @kernel
 def tree_frames_into(joints, q, frames):
-    """Forward kinematics of the joined tree into ``frames`` (module docstring, step 1)."""
+    """Forward kinematics of the joined tree into ``frames`` (module docstring, step 1).
+
+    An identity placement rotation skips the product R_p P_i, and an axis +-e_k turns only the
+    two other columns of M = R_p P_i (c, +-s), as :func:`stereotrack.fast.kinematics.
+    camera_state_into` does; other axes take Rodrigues' formula.
+    """
     joints = borrowed(joints)
     q = borrowed(q)
     frames = borrowed(frames)
@@ -75,19 +95,23 @@ def tree_frames_into(joints, q, frames):
                 f[6], f[7], f[8]
             o0, o1, o2 = f[9], f[10], f[11]
         jr = joints[i]
-        c00, c01, c02, c10, c11, c12, c20, c21, c22 = jr[1], jr[2], jr[3], jr[4], jr[5], \
-            jr[6], jr[7], jr[8], jr[9]
+        if jr[J_IDENTITY] > 0.0:
+            m00, m01, m02, m10, m11, m12, m20, m21, m22 = p00, p01, p02, p10, p11, p12, p20, \
+                p21, p22
+        else:
+            c00, c01, c02, c10, c11, c12, c20, c21, c22 = jr[1], jr[2], jr[3], jr[4], jr[5], \
+                jr[6], jr[7], jr[8], jr[9]
+            m00 = p00 * c00 + p01 * c10 + p02 * c20
+            m01 = p00 * c01 + p01 * c11 + p02 * c21
+            m02 = p00 * c02 + p01 * c12 + p02 * c22
+            m10 = p10 * c00 + p11 * c10 + p12 * c20
+            m11 = p10 * c01 + p11 * c11 + p12 * c21
+            m12 = p10 * c02 + p11 * c12 + p12 * c22
+            m20 = p20 * c00 + p21 * c10 + p22 * c20
+            m21 = p20 * c01 + p21 * c11 + p22 * c21
+            m22 = p20 * c02 + p21 * c12 + p22 * c22
         t0, t1, t2 = jr[10], jr[11], jr[12]
         a0, a1, a2 = jr[13], jr[14], jr[15]
-        m00 = p00 * c00 + p01 * c10 + p02 * c20
-        m01 = p00 * c01 + p01 * c11 + p02 * c21
-        m02 = p00 * c02 + p01 * c12 + p02 * c22
-        m10 = p10 * c00 + p11 * c10 + p12 * c20
-        m11 = p10 * c01 + p11 * c11 + p12 * c21
-        m12 = p10 * c02 + p11 * c12 + p12 * c22
-        m20 = p20 * c00 + p21 * c10 + p22 * c20
-        m21 = p20 * c01 + p21 * c11 + p22 * c21
-        m22 = p20 * c02 + p21 * c12 + p22 * c22
         fo = frames[i]
         fo[9] = o0 + p00 * t0 + p01 * t1 + p02 * t2
         fo[10] = o1 + p10 * t0 + p11 * t1 + p12 * t2
@@ -97,6 +121,22 @@ def tree_frames_into(joints, q, frames):
         fo[14] = m20 * a0 + m21 * a1 + m22 * a2
         s = math.sin(q[i])
         c = math.cos(q[i])
+        code = int(jr[J_AXIS])
+        if code != 0:
+            fo[0], fo[1], fo[2] = m00, m01, m02
+            fo[3], fo[4], fo[5] = m10, m11, m12
+            fo[6], fo[7], fo[8] = m20, m21, m22
+            k = abs(code) - 1
+            if code < 0:
+                s = -s
+            ci = (k + 1) % 3
+            cj = (k + 2) % 3
+            for r in range(3):
+                vi = fo[3 * r + ci]
+                vj = fo[3 * r + cj]
+                fo[3 * r + ci] = c * vi + s * vj
+                fo[3 * r + cj] = c * vj - s * vi
+            continue
         v = 1.0 - c
         g00, g01, g02 = c + a0 * a0 * v, a0 * a1 * v - a2 * s, a0 * a2 * v + a1 * s
         g10, g11, g12 = a1 * a0 * v + a2 * s, c + a1 * a1 * v, a1 * a2 * v - a0 * s
@@ -193,22 +233,35 @@ def _bounds(geoms, ends, ga, gb):
     return upper - geoms[ga, G_HALF], upper
 
 
-@kernel
-def cell_distances_into(joints, geoms, pairs, q, frames, ends, out, scratch, cutoff_m):
-    """Steps 1-3 of the module docstring at q; returns the index of the closest pair (-1: none).
+@inline_kernel
+def _chain_motion_into(joints, q, frames):
+    """frames[j, F_MOTION]: how far any point carried by joint j can have moved since the last
+    call, sum over the chain of |q_i - q_i,last| L_i (L_i = joints[i, J_LEVER]); then
+    frames[j, F_Q] = q_j. Parents come before their children."""
+    for j in range(joints.shape[0]):
+        par = int(joints[j, 0])
+        moved = 0.0 if par < 0 else frames[par, F_MOTION]
+        frames[j, F_MOTION] = moved + abs(q[j] - frames[j, F_Q]) * joints[j, J_LEVER]
+        frames[j, F_Q] = q[j]
 
-    Exact for every pair that could be closer than ``cutoff_m`` or be the closest pair; the
-    others (a bounding-sphere test proves them farther) hold a lower bound of their distance
-    in ``out[i, 0]`` and ``out[i, 10] = 0`` (1 where exact). ``cutoff_m = inf``: every pair
-    exact. ``scratch`` (8,) float64 work space.
-    """
-    geoms = borrowed(geoms)
-    out = borrowed(out)
-    ends = borrowed(ends)
-    pairs = borrowed(pairs)
-    scratch = borrowed(scratch)
-    tree_frames_into(joints, q, frames)
-    _capsule_ends_into(geoms, frames, ends)
+
+@inline_kernel
+def _pair_motion(geoms, frames, ga, gb):
+    """Bound on the decrease of pair (ga, gb)'s distance since the last call (m)."""
+    ja = int(geoms[ga, G_JOINT])
+    jb = int(geoms[gb, G_JOINT])
+    moved = _SLACK_M
+    if ja >= 0:
+        moved += frames[ja, F_MOTION]
+    if jb >= 0:
+        moved += frames[jb, F_MOTION]
+    return moved
+
+
+@kernel
+def _all_pairs(geoms, ends, pairs, out, scratch, cutoff_m):
+    """The first call: every pair's bounds, then the exact distance where they do not prove
+    the pair farther than cutoff_m and the closest pair."""
     P = pairs.shape[0]
     bound = math.inf
     for i in range(P):
@@ -228,6 +281,70 @@ def cell_distances_into(joints, geoms, pairs, q, frames, ends, out, scratch, cut
         if d < best_d:
             best_d = d
             best = i
+    return best
+
+
+@kernel
+def cell_distances_into(joints, geoms, pairs, q, frames, ends, out, scratch, cutoff_m):
+    """Steps 1-3 of the module docstring at q; returns the index of the closest pair (-1: none).
+
+    Exact for every pair that could be closer than ``cutoff_m`` or be the closest pair; the
+    others hold a lower bound of their distance in ``out[i, 0]`` and ``out[i, 10] = 0`` (1 where
+    exact). ``cutoff_m = inf``: every pair exact.
+
+    Between calls (``scratch[S_VALID] = 1``, the same arrays) a pair's distance falls by at most
+    the motion of its two geometries, each bounded by sum_i |q_i - q_i,last| L_i over its
+    chain (L_i bounds the distance of any point carried by joint i from that joint's origin,
+    whatever the joints between; a signed distance is 1-Lipschitz in the points). The last
+    closest pair is computed exactly first; every other pair keeps last call's lower bound less
+    that motion (and 1e-12 m) while this proves it no closer than the current closest distance
+    or the cutoff, else gets its bounding-sphere bounds, then its exact distance if those do
+    not prove it either. The result is the full evaluation's (ties: the lower index), at a few
+    pairs' cost per call. ``frames`` (J, FRAME_WIDTH) and ``scratch`` (SCRATCH_SIZE,) carry the
+    state; zeros: a first call.
+    """
+    geoms = borrowed(geoms)
+    out = borrowed(out)
+    ends = borrowed(ends)
+    pairs = borrowed(pairs)
+    scratch = borrowed(scratch)
+    frames = borrowed(frames)
+    joints = borrowed(joints)
+    _chain_motion_into(joints, q, frames)
+    tree_frames_into(joints, q, frames)
+    _capsule_ends_into(geoms, frames, ends)
+    P = pairs.shape[0]
+    prev = int(scratch[S_BEST])
+    if scratch[S_VALID] != 1.0 or not 0 <= prev < P:
+        best = _all_pairs(geoms, ends, pairs, out, scratch, cutoff_m)
+        scratch[S_VALID] = 1.0
+        scratch[S_BEST] = best
+        return best
+    best = prev
+    best_d = _exact_into(geoms, ends, pairs, prev, out, scratch)
+    out[prev, 10] = 1.0
+    cut = max(cutoff_m, best_d)
+    for i in range(P):
+        if i == prev:
+            continue
+        ga = pairs[i, 0]
+        gb = pairs[i, 1]
+        lb = out[i, 0] - _pair_motion(geoms, frames, ga, gb)
+        if not lb >= cut:  # also NaN
+            lower, upper = _bounds(geoms, ends, ga, gb)
+            if not lb >= lower:
+                lb = lower
+        if lb >= cut:
+            out[i, 0] = lb
+            out[i, 10] = 0.0
+            continue
+        d = _exact_into(geoms, ends, pairs, i, out, scratch)
+        out[i, 10] = 1.0
+        if d < best_d or (d == best_d and i < best):
+            best_d = d
+            best = i
+            cut = max(cutoff_m, best_d)
+    scratch[S_BEST] = best
     return best
 
 
@@ -292,10 +409,10 @@ def clearance_batch_parallel(joints, geoms, pairs, Q, chunk, clearance, closest)
     K = Q.shape[0]
     n_chunks = (K + chunk - 1) // chunk
     for c in numba.prange(n_chunks):
-        frames = np.zeros((joints.shape[0], 15))
+        frames = np.zeros((joints.shape[0], FRAME_WIDTH))
         ends = np.zeros((geoms.shape[0], 10))
         out = np.zeros((pairs.shape[0], 11))
-        scratch = np.zeros(8)
+        scratch = np.zeros(SCRATCH_SIZE)
         for k in range(c * chunk, min((c + 1) * chunk, K)):
             i = cell_distances_into(joints, geoms, pairs, Q[k], frames, ends, out, scratch,
                                     -math.inf)

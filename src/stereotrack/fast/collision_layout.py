@@ -3,10 +3,19 @@
 :func:`pack_collision` reads a :class:`~stereotrack.collision.model.CollisionModel` (Pinocchio
 model of both arms, coal geometry) once, into
 
-* ``joints`` (J, 16): per joint of the joined model, in configuration order (the follower's
+* ``joints`` (J, 19): per joint of the joined model, in configuration order (the follower's
   first): parent joint (-1: the world), placement in the parent's frame R (9, row major) and
-  t (3), the unit axis (3). Each arm's base pose is in its first joint's placement, as in the
-  joined Pinocchio model;
+  t (3), the unit axis (3), and its lever L (m): a bound, in every configuration, on the
+  distance from the joint's origin of any point of the capsules it carries,
+
+      L_j = max over the capsules g below j of  max(|a_g|, |b_g|) + sum |t_i|
+
+  (a_g, b_g the segment's end points in its joint's frame, the sum over the joints from g's
+  joint up to, not including, j: the triangle inequality along the chain). Turning joint j by
+  dq moves such a point by at most |dq| L_j. Then the axis code (+-k where the axis is +-e_k,
+  else 0) and 1 where the placement rotation is the identity (the forward kinematics' short
+  cuts). Each arm's base pose is in its first joint's placement, as in the joined Pinocchio
+  model;
 * ``geoms`` (G, 20): per geometry object, ``G_KIND`` (``CAPSULE``, ``HALFSPACE``, ``BOX``),
   ``G_JOINT`` (the carrying joint, -1: fixed in the world), ``G_RADIUS``, ``G_OWNER`` (0
   follower, 1 leader, 2 cell); a capsule's segment end points in its joint's frame (``G_A``,
@@ -41,7 +50,7 @@ OWNERS = {"follower": 0, "leader": 1, "cell": 2}
 
 class CollisionArrays(NamedTuple):
     joints: np.ndarray
-    """(J, 16) the joined kinematic tree (module docstring)."""
+    """(J, 19) the joined kinematic tree (module docstring)."""
     geoms: np.ndarray
     """(G, 20) the geometry (module docstring)."""
     pairs: np.ndarray
@@ -52,7 +61,7 @@ class CollisionArrays(NamedTuple):
 
 def _joint_rows(model: CollisionModel) -> np.ndarray:
     pm = model.model
-    rows = np.zeros((pm.njoints - 1, 16))
+    rows = np.zeros((pm.njoints - 1, 19))
     for jid in range(1, pm.njoints):
         joint = pm.joints[jid]
         if joint.nq != 1 or joint.nv != 1 or joint.idx_q != jid - 1:
@@ -68,6 +77,10 @@ def _joint_rows(model: CollisionModel) -> np.ndarray:
         rows[jid - 1, 1:10] = np.asarray(placement.rotation).ravel()
         rows[jid - 1, 10:13] = np.asarray(placement.translation)
         rows[jid - 1, 13:16] = S[3:]
+        for k in range(3):  # exactly +-e_k: the short cut gives the same numbers
+            if abs(S[3 + k]) == 1.0 and np.count_nonzero(S[3:]) == 1:
+                rows[jid - 1, 17] = np.copysign(k + 1, S[3 + k])
+        rows[jid - 1, 18] = float(np.array_equal(np.asarray(placement.rotation), np.eye(3)))
     return rows
 
 
@@ -108,6 +121,19 @@ def _geometry_row(model: CollisionModel, index: int) -> np.ndarray:
     return row
 
 
+def _levers_into(joints: np.ndarray, geoms: np.ndarray) -> None:
+    """joints[:, 16] = L_j (module docstring)."""
+    for g in geoms:
+        if g[G_KIND] != CAPSULE or g[G_JOINT] < 0:
+            continue
+        reach = max(float(np.linalg.norm(g[G_A:G_A + 3])), float(np.linalg.norm(g[G_B:G_B + 3])))
+        j = int(g[G_JOINT])
+        while j >= 0:
+            joints[j, 16] = max(joints[j, 16], reach)
+            reach += float(np.linalg.norm(joints[j, 10:13]))
+            j = int(joints[j, 0])
+
+
 def pack_collision(model: CollisionModel,
                    pairs: Sequence[tuple[int, int]] | np.ndarray | None = None
                    ) -> CollisionArrays:
@@ -115,6 +141,7 @@ def pack_collision(model: CollisionModel,
     joints = _joint_rows(model)
     geoms = np.array([_geometry_row(model, i) for i in range(len(model.geometries))]
                      ).reshape(-1, G_SIZE)
+    _levers_into(joints, geoms)
     P = np.asarray(model.pair_geometries if pairs is None else pairs, dtype=np.int64
                    ).reshape(-1, 2)
     for a, b in P:

@@ -18,6 +18,8 @@ from stereotrack.collision.distances import PairDistance
 from stereotrack.collision.model import CollisionModel
 from stereotrack.errors import InvalidInputError
 from stereotrack.fast.cell_distance import (
+    FRAME_WIDTH,
+    SCRATCH_SIZE,
     cell_distances_into,
     clearance_batch,
     clearance_batch_parallel,
@@ -38,10 +40,10 @@ class FastCellDistances:
         self.model = model
         self.arrays: CollisionArrays = pack_collision(model, pairs)
         a = self.arrays
-        self.frames = np.zeros((a.joints.shape[0], 15))
+        self.frames = np.zeros((a.joints.shape[0], FRAME_WIDTH))
         self.ends = np.zeros((a.geoms.shape[0], 10))
         self.out = np.zeros((a.pairs.shape[0], 11))
-        self.scratch = np.zeros(8)
+        self.scratch = np.zeros(SCRATCH_SIZE)
         self._argmin = -1
         self._jd = np.zeros(a.n_follower)
         self._zero_leader = np.zeros(max(model.n_leader, 1))
@@ -95,10 +97,11 @@ PARALLEL_FROM_ROWS = 2000
 """From this many rows on, :func:`fast_clearance` runs over numba's threads."""
 
 
-def fast_clearance(distances: FastCellDistances, q_rad: np.ndarray
+def fast_clearance(distances: FastCellDistances, q_rad: np.ndarray, threads: bool = True
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """(clearance (K,), closest pair (K,) int64) for the rows of q (K, all joints); from
-    ``PARALLEL_FROM_ROWS`` rows on in chunks over numba's threads (the same numbers)."""
+    """(clearance (K,), closest pair (K,) int64) for the rows of q (K, all joints); with
+    ``threads``, from ``PARALLEL_FROM_ROWS`` rows on in chunks over numba's threads (the same
+    numbers; not from two threads at once: numba's thread pool is not reentrant)."""
     a = distances.arrays
     Q = np.ascontiguousarray(q_rad, dtype=np.float64)
     if Q.ndim != 2 or Q.shape[1] != a.joints.shape[0]:
@@ -107,7 +110,7 @@ def fast_clearance(distances: FastCellDistances, q_rad: np.ndarray
     closest = np.empty(Q.shape[0], dtype=np.int64)
     args = (a.joints, a.geoms, a.pairs)
     scratch = (distances.frames, distances.ends, distances.out, distances.scratch)
-    if Q.shape[0] >= PARALLEL_FROM_ROWS:
+    if threads and Q.shape[0] >= PARALLEL_FROM_ROWS:
         import numba
 
         chunk = max(256, Q.shape[0] // (4 * numba.get_num_threads()))

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from stereotrack.controller import PointingController
+from stereotrack.errors import InvalidInputError
 from stereotrack.fast.compile_cache import warm
 from stereotrack.fast.jit import kernel
 from stereotrack.fast.kinematics import camera_state_into
@@ -22,15 +23,15 @@ from stereotrack.fast.layout import pack_params
 from stereotrack.robot import Robot
 from stereotrack.tasks import StereographicTask
 
-__all__ = ["track_reference_fast"]
+__all__ = ["LeaderArmLoop", "track_reference_fast"]
 
 
 @kernel
-def leader_kernel(params, q0, dt, r, r_dot, gain, damping2, mid, inv_h2, v_max, lower, upper,
+def leader_kernel(params, q, dt, r, r_dot, gain, damping2, mid, inv_h2, v_max, lower, upper,
                   Q, P, V):
-    n = q0.shape[0]
+    """Rows 0 .. K-1 of the slices given, from the joints q (n,), which end as the next row's."""
+    n = q.shape[0]
     K = r.shape[0]
-    q = q0.copy()
     x = np.empty(3)
     R = np.empty((3, 3))
     J = np.empty((6, n))
@@ -100,24 +101,49 @@ def leader_kernel(params, q0, dt, r, r_dot, gain, damping2, mid, inv_h2, v_max, 
             q[i] = min(max(q[i] + q_dot[i] * dt[k], lower[i]), upper[i])
 
 
+class LeaderArmLoop:
+    """The loop over a run's samples, a block of rows at a time (the joints carried from one
+    block to the next: the blocks together compute the whole run's numbers)."""
+
+    def __init__(self, leader: Robot, q0_rad: np.ndarray, t_s: np.ndarray, r_world_m: np.ndarray,
+                 r_dot_world_m_s: np.ndarray, *, gain_per_s: float, centring_gain_per_s: float,
+                 damping: float) -> None:
+        params = pack_params(PointingController(leader, StereographicTask()))
+        K, n = t_s.size, leader.n_joints
+        dt = np.diff(t_s, append=t_s[-1]) if K else np.zeros(0)
+        mid = 0.5 * (leader.upper_rad + leader.lower_rad)
+        inv_h2 = centring_gain_per_s / (0.5 * (leader.upper_rad - leader.lower_rad)) ** 2
+        self.q_rad, self.p_world_m, self.v_world_m_s = (np.empty((K, n)), np.empty((K, 3)),
+                                                        np.empty((K, 3)))
+        self._q = np.array(q0_rad, dtype=float)
+        self._r = np.ascontiguousarray(r_world_m, dtype=float)
+        self._r_dot = np.ascontiguousarray(r_dot_world_m_s, dtype=float)
+        self._dt = dt
+        self._params = params
+        self._settings = (float(gain_per_s), float(damping) ** 2, mid, inv_h2,
+                          leader.speed_limit_rad_s, leader.lower_rad, leader.upper_rad)
+        self._next = 0
+        warm(leader_kernel, (params, self._q.copy(), dt[:0], self._r[:0], self._r_dot[:0],
+                             *self._settings, self.q_rad[:0], self.p_world_m[:0],
+                             self.v_world_m_s[:0]), "leader arm kernel")
+
+    def run(self, k0: int, k1: int) -> None:
+        """Rows k0 .. k1 - 1 (k0: the row after the last block's)."""
+        if k0 != self._next:
+            raise InvalidInputError("leader block", f"rows from {self._next}", f"from {k0}")
+        leader_kernel(self._params, self._q, self._dt[k0:k1], self._r[k0:k1],
+                      self._r_dot[k0:k1], *self._settings, self.q_rad[k0:k1],
+                      self.p_world_m[k0:k1], self.v_world_m_s[k0:k1])
+        self._next = k1
+
+
 def track_reference_fast(
     leader: Robot, q0_rad: np.ndarray, t_s: np.ndarray, r_world_m: np.ndarray,
     r_dot_world_m_s: np.ndarray, *, gain_per_s: float, centring_gain_per_s: float,
     damping: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q (K, n), p (K, 3), v (K, 3)); arguments as the reference (q0 already validated)."""
-    params = pack_params(PointingController(leader, StereographicTask()))
-    K, n = t_s.size, leader.n_joints
-    dt = np.diff(t_s, append=t_s[-1]) if K else np.zeros(0)
-    mid = 0.5 * (leader.upper_rad + leader.lower_rad)
-    inv_h2 = centring_gain_per_s / (0.5 * (leader.upper_rad - leader.lower_rad)) ** 2
-    Q, P, V = np.empty((K, n)), np.empty((K, 3)), np.empty((K, 3))
-    r = np.ascontiguousarray(r_world_m, dtype=float)
-    r_dot = np.ascontiguousarray(r_dot_world_m_s, dtype=float)
-    args = (params, np.asarray(q0_rad, dtype=float), dt, r, r_dot, float(gain_per_s),
-            float(damping) ** 2, mid, inv_h2, leader.speed_limit_rad_s, leader.lower_rad,
-            leader.upper_rad, Q, P, V)
-    warm(leader_kernel, (params, args[1], dt[:0], r[:0], r_dot[:0], *args[5:12], Q[:0], P[:0],
-                         V[:0]), "leader arm kernel")
-    leader_kernel(*args)
-    return Q, P, V
+    loop = LeaderArmLoop(leader, q0_rad, t_s, r_world_m, r_dot_world_m_s, gain_per_s=gain_per_s,
+                         centring_gain_per_s=centring_gain_per_s, damping=damping)
+    loop.run(0, t_s.size)
+    return loop.q_rad, loop.p_world_m, loop.v_world_m_s

@@ -102,7 +102,7 @@ class CompiledSafeCycle:
         C[1, :n] = safe._w0
         C[2, :n] = safe.range_weighting.lower_rad
         C[3, :n] = safe.range_weighting.upper_rad
-        C[C_ROWS_HEAD:C_ROWS_HEAD + J, :16] = arrays.joints
+        C[C_ROWS_HEAD:C_ROWS_HEAD + J, :arrays.joints.shape[1]] = arrays.joints
         C[C_ROWS_HEAD + J:, :] = arrays.geoms
         self.C = C
         self.pairs = arrays.pairs

@@ -31,7 +31,12 @@ from __future__ import annotations
 
 import math
 
-from stereotrack.fast.cell_distance import cell_distances_into, pair_rate_into
+from stereotrack.fast.cell_distance import (
+    FRAME_WIDTH,
+    SCRATCH_SIZE,
+    cell_distances_into,
+    pair_rate_into,
+)
 from stereotrack.fast.cycle import control_cycle
 from stereotrack.fast.jit import inline_kernel, kernel
 from stereotrack.fast.kinematics import camera_state_into
@@ -94,16 +99,16 @@ def safe_work_shape(n: int, n_joints_all: int, n_geoms: int, n_pairs: int, max_p
     """Shape of W (see :func:`_views`)."""
     mr = max_pairs + 2 * n
     rows = 3 + n_joints_all + n_geoms + n_pairs + 2 + max_pairs + 3 + mr + mr + 2 * n + 6 + mr
-    return rows, max(16, n_joints_all, mr + 1)
+    return rows, max(FRAME_WIDTH, n_joints_all, mr + 1)
 
 
 @inline_kernel
 def _views(W, n, J, G, P, k):
     mr = k + 2 * n
     qfull = W[1, :J]
-    bp = W[2, :8]
+    bp = W[2, :SCRATCH_SIZE]
     o = 3
-    frames = W[o:o + J, :15]
+    frames = W[o:o + J, :FRAME_WIDTH]
     o += J
     ends = W[o:o + G, :10]
     o += G

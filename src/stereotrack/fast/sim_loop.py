@@ -12,15 +12,16 @@
   :func:`stereotrack.sim.follower.run_follower`), the leader's joints q_leader[k] each cycle
   and their speeds as the safe controller takes them from its ``leader_source`` (backward
   difference over the period, zero on the first cycle). It also returns the clearance at
-  every cycle (the smallest pair distance at (q_k, q_leader_k), which the cycle computes anyway)
-  and the avoidance mode of each cycle.
+  every cycle (the smallest pair distance at (q_k, q_leader_k), which the cycle computes anyway),
+  the avoidance mode of each cycle and, given the true target, theta_k against it from the
+  camera pose the cycle computes anyway (as the follower loop above).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -45,7 +46,7 @@ from stereotrack.fast.workspace import OUT_ERROR, OUT_M, borrowed, views, work_s
 from stereotrack.robot import Robot
 from stereotrack.tasks import make_task
 
-__all__ = ["SafeFollowerRun", "angle_errors_fast", "run_follower_with_angles_fast",
+__all__ = ["RowStreams", "SafeFollowerRun", "angle_errors_fast", "run_follower_with_angles_fast",
            "run_safe_follower_fast"]
 
 
@@ -62,6 +63,36 @@ class SafeFollowerRun(NamedTuple):
     """(K,) smallest pair distance at (q_k, q_leader_k)."""
     mode: np.ndarray
     """(K,) int8 avoidance mode codes (stereotrack.fast.safe_cycle.MODE_*)."""
+    angle_error_rad: np.ndarray
+    """(K+1,) theta_k against the true target (empty without one)."""
+
+
+class RowStreams(Protocol):
+    """Inputs filled in while a loop runs, outputs taken as they come (:mod:`stereotrack.sim.
+    pipeline`)."""
+
+    block_rows: int
+
+    def ready(self, k: int) -> None:
+        """Return once the input rows before k are there."""
+
+    def done(self, k: int, q_rad: np.ndarray) -> None:
+        """The loop's joints q_rad[0 .. k] are final."""
+
+
+def _blocks(K: int, progress: Callable[[int, int], None] | None,
+            streams: RowStreams | None) -> list[tuple[int, int, bool]]:
+    """The loop's blocks of cycles (k0, k1, whether to report progress before it): K // 20
+    with a progress report, else the streams' size (reporting every 5 %), else one."""
+    chunk = max(streams.block_rows if streams is not None
+                else K // 20 if progress is not None else K, 1)
+    blocks = []
+    last = -1
+    for k0 in range(0, K, chunk):
+        step = 20 * k0 // K
+        blocks.append((k0, min(k0 + chunk, K), progress is not None and step > last))
+        last = step
+    return blocks
 
 
 @kernel
@@ -119,10 +150,12 @@ def _follower_angles_kernel(params, work, P, P_dot, has_p_dot, P_true, k0, k1, Q
 def run_follower_with_angles_fast(
     controller: PointingController, q0_rad: np.ndarray, p_world_m: np.ndarray,
     p_dot_world_m_s: np.ndarray | None, p_true_world_m: np.ndarray,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int], None] | None = None, streams: RowStreams | None = None,
 ) -> tuple[FastFollowerRun, np.ndarray] | None:
     """(the loop's run, theta (K+1,) against p_true (K+1, 3)); None where the controller's
-    settings are not compiled (the caller runs the reference)."""
+    settings are not compiled (the caller runs the reference). ``streams``: the inputs are
+    still being filled in (the loop waits for each block's rows) and the caller is told each
+    block's joints."""
     fast = FastPointingController.from_reference(controller)
     if fast.params is None:
         return None
@@ -141,11 +174,16 @@ def run_follower_with_angles_fast(
     theta = np.empty(K + 1)
     args = (fast.params, fast.work, P, P_dot, has_p_dot, P_true)
     warm(_follower_angles_kernel, (*args, 0, 0, *run[:4], theta), "compiled follower loop")
-    chunk = max(K // 20, 1) if progress is not None else max(K, 1)
-    for k0 in range(0, K, chunk):
-        if progress is not None:
+    for k0, k1, report in _blocks(K, progress, streams):
+        if report:
             progress(k0, K)
-        _follower_angles_kernel(*args, k0, min(k0 + chunk, K), *run[:4], theta)
+        if streams is not None:
+            streams.ready(k1)
+        _follower_angles_kernel(*args, k0, k1, *run[:4], theta)
+        if streams is not None:
+            streams.done(k1, run.q_rad)
+    if streams is not None:
+        streams.ready(K + 1)
     work = np.zeros(work_shape(n))
     _angle_errors_kernel(fast.params, work, run.q_rad[K:], P_true[K:], theta[K:])
     run.angle_error_rad[:] = np.nan  # against the controller's target: not computed here
@@ -165,11 +203,16 @@ def angle_errors_fast(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) ->
 
 
 @kernel
-def _safe_follower_kernel(params, work, C, pairs, W, P, P_dot, has_p_dot, Ql, k0, k1, Q, Qd,
-                          E, S, D, M, q_dot_leader):
+def _safe_follower_kernel(params, work, C, pairs, W, P, P_dot, has_p_dot, Ql, P_true, k0, k1, Q,
+                          Qd, E, S, D, M, A, q_dot_leader):
+    """The cycles k0 .. k1 - 1; A[k] = theta_k against P_true[k] where P_true has rows."""
     n = Q.shape[1]
     nl = Ql.shape[1]
     T = params[S_PERIOD]
+    w = borrowed(work)
+    x = w[1, :3]
+    R = w[2:5, :3]
+    angles = P_true.shape[0] > 0
     for k in range(k0, k1):
         if nl > 0:
             for j in range(nl):
@@ -179,6 +222,8 @@ def _safe_follower_kernel(params, work, C, pairs, W, P, P_dot, has_p_dot, Ql, k0
         status = safe_cycle(params, work, C, pairs, W, q, P[k],
                             P_dot[k] if has_p_dot else P_dot[0],
                             Ql[k] if nl > 0 else q_dot_leader, q_dot_leader, q_dot)
+        if angles:  # the cycle's camera pose at q_k (both modes compute it first)
+            A[k] = _angle_at(x, R, P_true[k])
         for j in range(n):
             v_max = params[V0 + VEC_ROBOT_SPEED * n + j]
             v = min(max(q_dot[j], -v_max), v_max)
@@ -200,9 +245,11 @@ def run_safe_follower_fast(
     p_dot_world_m_s: np.ndarray | None,
     q_leader_rad: np.ndarray | None,
     progress: Callable[[int, int], None] | None = None,
+    p_true_world_m: np.ndarray | None = None,
+    streams: RowStreams | None = None,
 ) -> SafeFollowerRun:
     """The loop of the module docstring over K target samples (arrays (K, 3), q_leader (K, nl)
-    or None: the collision model's rest pose, at rest)."""
+    or None: the collision model's rest pose, at rest; p_true (K+1, 3) or None: no angles)."""
     fast = safe._compile()
     if fast is None:
         raise InvalidInputError("safe controller", "one with a compiled cycle",
@@ -221,16 +268,30 @@ def run_safe_follower_fast(
     has_p_dot = p_dot_world_m_s is not None
     P_dot = (np.ascontiguousarray(p_dot_world_m_s, dtype=np.float64) if has_p_dot
              else np.zeros((1, 3)))
+    P_true = (np.zeros((0, 3)) if p_true_world_m is None
+              else np.ascontiguousarray(p_true_world_m, dtype=np.float64))
+    if P_true.shape[0] not in (0, K + 1):
+        raise InvalidInputError("p_true_world_m", f"({K + 1}, 3)", f"{P_true.shape}")
     run = SafeFollowerRun(np.empty((K + 1, n)), np.empty((K, n)),
                           np.zeros((K, safe.task.dim)), np.zeros(K, dtype=np.int8),
-                          np.empty(K), np.zeros(K, dtype=np.int8))
+                          np.empty(K), np.zeros(K, dtype=np.int8), np.empty(P_true.shape[0]))
     run.q_rad[0] = q0
     q_dot_leader = np.zeros(max(nl, 1))
-    args = (pointing.params, pointing.work, fast.C, fast.pairs, fast.W, P, P_dot, has_p_dot, Ql)
+    args = (pointing.params, pointing.work, fast.C, fast.pairs, fast.W, P, P_dot, has_p_dot, Ql,
+            P_true)
     warm(_safe_follower_kernel, (*args, 0, 0, *run, q_dot_leader), "compiled safe follower loop")
-    chunk = max(K // 20, 1) if progress is not None else max(K, 1)
-    for k0 in range(0, K, chunk):
-        if progress is not None:
+    for k0, k1, report in _blocks(K, progress, streams):
+        if report:
             progress(k0, K)
-        _safe_follower_kernel(*args, k0, min(k0 + chunk, K), *run, q_dot_leader)
+        if streams is not None:
+            streams.ready(k1)
+        _safe_follower_kernel(*args, k0, k1, *run, q_dot_leader)
+        if streams is not None:
+            streams.done(k1, run.q_rad)
+    if streams is not None:
+        streams.ready(K + 1)
+    if P_true.shape[0]:  # the last sample's angle: one more forward kinematics
+        work = np.zeros(work_shape(n))
+        _angle_errors_kernel(pointing.params, work, run.q_rad[K:], P_true[K:],
+                             run.angle_error_rad[K:])
     return run

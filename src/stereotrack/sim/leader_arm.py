@@ -17,9 +17,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from stereotrack.fast.leader_arm import LeaderArmLoop
 from stereotrack.robot import Robot
 
-__all__ = ["LeaderRun", "track_reference"]
+__all__ = ["LeaderRun", "leader_loop", "track_reference"]
 
 _DAMPING = 1e-2
 
@@ -31,6 +32,15 @@ class LeaderRun(NamedTuple):
     """(K, 3) end-effector positions: the follower's target."""
     v_world_m_s: np.ndarray
     """(K, 3) end-effector velocities."""
+
+
+def leader_loop(leader: Robot, q0_rad: np.ndarray, t_s: np.ndarray, r_world_m: np.ndarray,
+                r_dot_world_m_s: np.ndarray, *, gain_per_s: float = 20.0,
+                centring_gain_per_s: float = 0.2) -> LeaderArmLoop:
+    """:func:`track_reference`'s compiled loop, to be run a block of rows at a time."""
+    return LeaderArmLoop(leader, leader.check_joints(q0_rad, "leader q0_rad"), t_s, r_world_m,
+                         r_dot_world_m_s, gain_per_s=gain_per_s,
+                         centring_gain_per_s=centring_gain_per_s, damping=_DAMPING)
 
 
 def track_reference(
@@ -51,11 +61,10 @@ def track_reference(
     """
     q = leader.check_joints(q0_rad, "leader q0_rad").copy()
     if compiled:
-        from stereotrack.fast.leader_arm import track_reference_fast
-
-        return LeaderRun(*track_reference_fast(
-            leader, q, t_s, r_world_m, r_dot_world_m_s, gain_per_s=gain_per_s,
-            centring_gain_per_s=centring_gain_per_s, damping=_DAMPING))
+        loop = leader_loop(leader, q, t_s, r_world_m, r_dot_world_m_s, gain_per_s=gain_per_s,
+                           centring_gain_per_s=centring_gain_per_s)
+        loop.run(0, t_s.size)
+        return LeaderRun(loop.q_rad, loop.p_world_m, loop.v_world_m_s)
     K = t_s.size
     n = leader.n_joints
     # work in the leader's base frame (no base transform per step), map back at the end

@@ -38,8 +38,24 @@ class MeasurementModel:
                 raise InvalidInputError(name, "a finite value >= 0", f"{v}")
 
     def measure(self, t_s: np.ndarray, p_world_m: np.ndarray) -> Measurements:
-        t_meas = t_s - self.delay_s
-        p = np.column_stack([np.interp(t_meas, t_s, p_world_m[:, i]) for i in range(3)])
+        meas = Measurements(np.empty((t_s.size, 3)), t_s - self.delay_s)
+        self.measure_rows(t_s, p_world_m, self.noise(t_s.size), meas, 0, t_s.size)
+        return meas
+
+    def noise(self, n_samples: int) -> np.ndarray | None:
+        """The run's noise n_k, (n_samples, 3) (None without noise): one seeded draw."""
         if self.noise_m > 0:
-            p = p + np.random.default_rng(self.seed).normal(scale=self.noise_m, size=p.shape)
-        return Measurements(p, t_meas)
+            return np.random.default_rng(self.seed).normal(scale=self.noise_m,
+                                                           size=(n_samples, 3))
+        return None
+
+    def measure_rows(self, t_s: np.ndarray, p_world_m: np.ndarray, noise: np.ndarray | None,
+                     out: Measurements, k0: int, k1: int) -> None:
+        """Rows k0 .. k1 - 1 of :meth:`measure` into ``out`` (its ``t_measured_s`` already
+        t_s - delay_s), from p's rows before k1 alone (the measurement is causal): the same
+        numbers as the whole run's."""
+        t_meas = out.t_measured_s[k0:k1]
+        for i in range(3):
+            out.p_world_m[k0:k1, i] = np.interp(t_meas, t_s[:k1], p_world_m[:k1, i])
+        if noise is not None:
+            out.p_world_m[k0:k1] += noise[k0:k1]

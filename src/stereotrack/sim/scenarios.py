@@ -113,24 +113,33 @@ class SweepMotion:
         first = np.asarray(self.legs[0], dtype=float)
         r = np.tile(first[0], (t_s.size, 1))
         v = np.zeros((t_s.size, 3))
+        legs = [np.asarray(leg, dtype=float) for leg in self.legs]
+        starts, durations = [], []
         start = 0.0
-        for leg in self.legs:
-            P = np.asarray(leg, dtype=float)
+        for P in legs:
+            length = float(np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))[-1])
+            start += self.pause_s
+            starts.append(start)
+            durations.append(max(1.875 * length / self.peak_speed_m_s, 1e-9))
+            start += durations[-1]
+        # leg j decides the samples from its start to the next leg's (at rest at its end in
+        # between); t_s is ascending
+        bounds = np.searchsorted(t_s, np.asarray(starts + [np.inf]), side="left")
+        for j, P in enumerate(legs):
+            i0, i1 = int(bounds[j]), int(bounds[j + 1])
+            if i1 <= i0:
+                continue
             seg = np.diff(P, axis=0)
             seg_len = np.linalg.norm(seg, axis=1)
             cum = np.concatenate([[0.0], np.cumsum(seg_len)])
             length = float(cum[-1])
-            start += self.pause_s
-            duration = max(1.875 * length / self.peak_speed_m_s, 1e-9)
-            x = np.clip((t_s - start) / duration, 0.0, 1.0)
+            x = np.clip((t_s[i0:i1] - starts[j]) / durations[j], 0.0, 1.0)
             s_m = length * x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
-            s_dot = length * 30.0 * x * x * (1.0 - x) ** 2 / duration
-            j = np.clip(np.searchsorted(cum, s_m, side="right") - 1, 0, seg.shape[0] - 1)
-            unit = seg[j] / np.maximum(seg_len[j], 1e-300)[:, None]
-            on = t_s >= start  # later legs overwrite: between them, r rests at a leg's end
-            r[on] = (P[j] + (s_m - cum[j])[:, None] * unit)[on]
-            v[on] = (s_dot[:, None] * unit)[on]
-            start += duration
+            s_dot = length * 30.0 * x * x * (1.0 - x) ** 2 / durations[j]
+            k = np.clip(np.searchsorted(cum, s_m, side="right") - 1, 0, seg.shape[0] - 1)
+            unit = seg[k] / np.maximum(seg_len[k], 1e-300)[:, None]
+            r[i0:i1] = P[k] + (s_m - cum[k])[:, None] * unit
+            v[i0:i1] = s_dot[:, None] * unit
         return r, v
 
 

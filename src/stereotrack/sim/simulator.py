@@ -14,7 +14,10 @@ The pipeline of one run (all times t_k = k T, k = 0..K):
    then the angle error against the true p and the clearance to the leader and the cell
    (:mod:`stereotrack.collision.clearance`, with avoidance or without).
 
-Steps 1-3 do not depend on the follower, so they are computed for the whole run first.
+Steps 1-3 do not depend on the follower: with the ``none`` and ``exact`` estimates a second
+thread computes them a block of samples ahead of the follower loop, and the clearance behind it
+(:mod:`stereotrack.sim.pipeline`, the same numbers); the Kalman estimate takes the whole run
+first.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -41,9 +45,15 @@ from stereotrack.objectives import JointCentring, StandOffBand
 from stereotrack.robot import Robot
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.follower import STATUS_CODES, FollowerRun, run_follower
-from stereotrack.sim.leader_arm import track_reference
+from stereotrack.sim.leader_arm import leader_loop
 from stereotrack.sim.measurement import MeasurementModel
-from stereotrack.sim.scenarios import DEFAULT_STATIC_TARGET_M, leader_motion, scenario_defaults
+from stereotrack.sim.pipeline import ClearanceBehind, LeaderAhead, Streams
+from stereotrack.sim.scenarios import (
+    DEFAULT_STATIC_TARGET_M,
+    ScenarioDefaults,
+    leader_motion,
+    scenario_defaults,
+)
 from stereotrack.sim.start import check_within_reach, default_q0_deg
 from stereotrack.sim.summary import (
     RunSummary,
@@ -51,7 +61,7 @@ from stereotrack.sim.summary import (
     limit_warnings,
     summarize_errors,
 )
-from stereotrack.sim.target_estimates import ESTIMATORS
+from stereotrack.sim.target_estimates import ESTIMATORS, STREAMED_ESTIMATORS
 from stereotrack.tasks import make_task
 
 __all__ = [
@@ -221,9 +231,10 @@ def _angle_errors(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.
 
 
 def _clearance_rows(collision: CollisionModel, q_rad: np.ndarray, q_leader: np.ndarray | None,
-                    rows: np.ndarray) -> np.ndarray:
+                    rows: np.ndarray, threads: bool = True) -> np.ndarray:
     """The clearance at the given samples: compiled (:mod:`stereotrack.fast.distances`, tested
-    against coal to 1e-9 m), or with Pinocchio + coal for geometry the compiled path lacks."""
+    against coal to 1e-9 m; over numba's threads with ``threads``), or with Pinocchio + coal
+    for geometry the compiled path lacks."""
     from stereotrack.fast.distances import FastCellDistances, fast_clearance
 
     ql = None if q_leader is None else q_leader[rows]
@@ -231,7 +242,7 @@ def _clearance_rows(collision: CollisionModel, q_rad: np.ndarray, q_leader: np.n
         fast = FastCellDistances(collision)
     except InvalidInputError:
         return clearance_m(collision, q_rad[rows], ql)
-    return fast_clearance(fast, joint_rows(collision, q_rad[rows], ql))[0]
+    return fast_clearance(fast, joint_rows(collision, q_rad[rows], ql), threads)[0]
 
 
 def simulate(
@@ -257,15 +268,33 @@ def simulate(
     q0_deg = config.q0_deg if config.q0_deg is not None else default_q0_deg(follower, defaults)
     q0 = follower.check_joints(np.radians(np.asarray(q0_deg, dtype=float)), "q0_deg")
 
+    worker = ThreadPoolExecutor(1, thread_name_prefix="stereotrack-sim")
+    try:
+        return _run(config, cell, defaults, K, t, q0, started, worker, progress)
+    finally:
+        worker.shutdown(wait=True, cancel_futures=True)
+
+
+def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: np.ndarray,
+         q0: np.ndarray, started: float, worker: ThreadPoolExecutor,
+         progress: Callable[[int, int], None] | None) -> SimResult:
+    """simulate's stages; the leader ahead of the follower on ``worker`` where the estimate
+    streams (:mod:`stereotrack.sim.pipeline`), else the whole leader first."""
+    follower = cell.follower
     q_leader = None
+    ahead = None
+    measurement = MeasurementModel(config.delay_s, config.noise_m, config.seed)
     if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
         q_home = np.radians(LEADER_HOME_DEG)
         r0 = leader.camera_pose(q_home)[0]
         r, r_dot = leader_motion(config.scenario, r0, config.seed,
                                  config.leader_speed_m_s).sample(t)
-        run = track_reference(leader, q_home, t, r, r_dot)
-        p_true, v_true, q_leader = run.p_world_m, run.v_world_m_s, run.q_rad
+        ahead = LeaderAhead(worker, leader_loop(leader, q_home, t, r, r_dot), t,
+                            measurement if defaults.target_m is None else None)
+        p_true, v_true, q_leader = ahead.p_world_m, ahead.v_world_m_s, ahead.q_rad
+        if config.estimator not in STREAMED_ESTIMATORS:
+            ahead.ready()
     if q_leader is None or defaults.target_m is not None:
         target = config.target_m if config.target_m is not None else (
             defaults.target_m if defaults.target_m is not None else DEFAULT_STATIC_TARGET_M)
@@ -278,12 +307,21 @@ def simulate(
             raise TargetAtCameraError(distance, MIN_START_DISTANCE_M)
         p_true = np.tile(target_arr, (K + 1, 1))
         v_true = np.zeros((K + 1, 3))
-
-    meas = MeasurementModel(config.delay_s, config.noise_m, config.seed).measure(t, p_true)
+    if ahead is not None and ahead.measurements is not None:
+        meas = ahead.measurements
+    else:
+        meas = measurement.measure(t, p_true)
+    # none and exact pass the arrays through, still filling in; kalman waited for them above
     p_ctrl, v_ctrl = ESTIMATORS[config.estimator](t, meas, p_true, v_true, config)
+
+    def all_rows() -> None:
+        if ahead is not None:
+            ahead.ready()
 
     controller = make_controller(follower, config)
     if defaults.start_aligned:
+        if ahead is not None:
+            ahead.ready(1)
         q0 = align(controller, q0, p_true[0])
     try:  # capsules exist for the KR 16-2's links; another arm has no clearance without avoid
         collision = cell_collision_model(follower, cell.leader)
@@ -298,17 +336,28 @@ def simulate(
             leader_source=None if leader_rows is None else leader_rows.__next__)
     p_dot_ctrl = None if v_ctrl is None else v_ctrl[:K]
     clearance = theta = None
+    behind = None
     fast_controller = None
+    # every cycle where clearance is the point (avoidance on, the crossing scenario);
+    # elsewhere every ~20 ms, the rows between left nan
+    stride = (1 if config.avoid or config.scenario == "crossing"
+              else max(1, int(round(CLEARANCE_SAMPLE_S / config.period_s))))
+    rows = np.arange(0, K + 1, stride)
+    if rows[-1] != K:
+        rows = np.append(rows, K)
     if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
         from stereotrack.fast.sim_loop import run_safe_follower_fast
 
         safe = run_safe_follower_fast(controller, q0, p_ctrl[:K], p_dot_ctrl,
-                                      None if q_leader is None else q_leader[:K], progress)
+                                      None if q_leader is None else q_leader[:K], progress,
+                                      p_true, _streams(ahead, None))
         run = FollowerRun(safe.q_rad, safe.q_dot_rad_s, safe.error, safe.status)
+        theta = safe.angle_error_rad
         clearance = np.empty(K + 1)
         clearance[:K] = safe.clearance_m
         clearance[K] = _clearance_rows(collision, run.q_rad, q_leader, np.array([K]))[0]
     elif config.avoid:
+        all_rows()
         run = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
     else:  # the compiled loop: the same cycle as run_follower (tested to 1e-9), ~50x faster
         from stereotrack.fast.controller import FastPointingController
@@ -318,26 +367,30 @@ def simulate(
         fast_controller = FastPointingController.from_reference(controller)
         both = None
         if fast_controller.compiled:
+            if ahead is not None and collision is not None:
+                behind = ClearanceBehind(
+                    worker, rows, lambda q, r, c=collision: _clearance_rows(
+                        c, q, q_leader, r, threads=False), K + 1)
             both = run_follower_with_angles_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, p_true,
-                                                 progress)
+                                                 progress, _streams(ahead, behind))
         else:
             log.warning("the compiled path cannot take this run (%s): it runs on the "
                         "reference path", fast_controller.fallback_reason)
         if both is None:
+            all_rows()
             fast = run_follower_fast(fast_controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
         else:
             fast, theta = both
         run = FollowerRun(fast.q_rad, fast.q_dot_rad_s, fast.error, fast.status)
+    all_rows()
     if theta is None:
         theta = _angle_errors(follower, run.q_rad, p_true)
     if collision is not None and clearance is None:
-        # every cycle where clearance is the point (avoidance on, the crossing scenario);
-        # elsewhere every ~20 ms, the rows between left nan
-        stride = (1 if config.avoid or config.scenario == "crossing"
-                  else max(1, int(round(CLEARANCE_SAMPLE_S / config.period_s))))
-        rows = np.unique(np.r_[np.arange(0, K + 1, stride), K])
-        clearance = np.full(K + 1, np.nan)
-        clearance[rows] = _clearance_rows(collision, run.q_rad, q_leader, rows)
+        if behind is not None:
+            clearance = behind.result()
+        else:
+            clearance = np.full(K + 1, np.nan)
+            clearance[rows] = _clearance_rows(collision, run.q_rad, q_leader, rows)
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
                      time.perf_counter() - started, clearance,
@@ -345,6 +398,10 @@ def simulate(
                                else fast_controller.compiled),
                      follower_lower_rad=follower.lower_rad, follower_upper_rad=follower.upper_rad,
                      follower_name=follower.name)
+
+
+def _streams(ahead: LeaderAhead | None, behind: ClearanceBehind | None) -> Streams | None:
+    return None if ahead is None else Streams(ahead, behind)
 
 
 def summarize(result: SimResult) -> RunSummary:

@@ -80,11 +80,12 @@ def limit_warnings(t_s: np.ndarray, q_rad: np.ndarray, lower_rad: np.ndarray,
     if q_rad.shape[0] < 2:
         return []
     period_s = float(t_s[1] - t_s[0])
+    held = {side: np.count_nonzero(np.abs(q_rad - limits) <= LIMIT_TOLERANCE_RAD, axis=0)
+            for side, limits in (("lower", lower_rad), ("upper", upper_rad))}
     out = []
     for j in range(q_rad.shape[1]):
         for side, limit in (("lower", lower_rad[j]), ("upper", upper_rad[j])):
-            at = np.abs(q_rad[:, j] - limit) <= LIMIT_TOLERANCE_RAD
-            held_s = float(at.sum()) * period_s
+            held_s = float(held[side][j]) * period_s
             if held_s >= HELD_AT_LIMIT_WARN_S:
                 out.append(f"joint {j + 1} held at its {side} limit ({math.degrees(limit):.1f} "
                            f"deg) for {held_s:.2f} s of {float(t_s[-1]):.2f} s")

@@ -15,7 +15,7 @@ import numpy as np
 
 from stereotrack.sim.measurement import Measurements
 
-__all__ = ["ESTIMATORS", "KALMAN_MODEL", "Estimator", "TargetArrays"]
+__all__ = ["ESTIMATORS", "KALMAN_MODEL", "STREAMED_ESTIMATORS", "Estimator", "TargetArrays"]
 
 TargetArrays = tuple[np.ndarray, np.ndarray | None]
 Estimator = Callable[
@@ -53,6 +53,10 @@ def _estimate_kalman(t_s, meas, p_true, v_true, config) -> TargetArrays:  # noqa
             p_hat[k], v_hat[k] = e.p_world_m, e.v_world_m_s
     return p_hat, v_hat
 
+
+STREAMED_ESTIMATORS = frozenset({"none", "exact"})
+"""The estimates that hand the measurement or the truth through as they are (the same arrays):
+the simulator fills those in while the follower runs (:mod:`stereotrack.sim.pipeline`)."""
 
 ESTIMATORS: dict[str, Estimator] = {
     "none": _estimate_none,
