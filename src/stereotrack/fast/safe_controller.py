@@ -53,16 +53,17 @@ from stereotrack.fast.safe_cycle import (
     W_MIN_D,
     W_MODE,
     W_VIOLATION,
-    safe_cycle,
     safe_work_shape,
 )
-from stereotrack.fast.workspace import (
-    OUT_ANGLE,
-    OUT_AT_LIMIT,
-    OUT_DISTANCE,
-    OUT_ERROR,
-    OUT_M,
-    OUT_SCALE,
+from stereotrack.fast.safe_step import (
+    V_ANGLE,
+    V_AT_LIMIT,
+    V_DISTANCE,
+    V_M,
+    V_SCALE,
+    V_W,
+    safe_step_into,
+    step_size,
 )
 
 if TYPE_CHECKING:
@@ -113,9 +114,12 @@ class CompiledSafeCycle:
         self._leader_zero = np.zeros(max(cm.n_leader, 1))
         self._period_s = safe.pointing.period_s
         q = np.ascontiguousarray(0.5 * (safe.robot.lower_rad + safe.robot.upper_rad))
-        warm(safe_cycle, (self.pointing.params, self.pointing.work, C, self.pairs, self.W, q,
-                          np.array([2.0, 0.5, 1.0]), self._zero3, self._leader(None),
-                          self._leader_zero, np.zeros(n)), "compiled collision-avoiding cycle")
+        warm(safe_step_into, (self.pointing.params, self.pointing.work, C, self.pairs, self.W,
+                              q, np.array([2.0, 0.5, 1.0]), self._zero3, self._leader(None),
+                              self._leader_zero, np.zeros(step_size(n))),
+             "compiled collision-avoiding cycle")
+        self.W[:] = 0.0  # the warm-up's state (the carried distance bounds) is not a cycle's
+        self._values = [0.0] * (V_W + 8)
 
     def _leader(self, q_leader: np.ndarray | None) -> np.ndarray:
         cm = self.safe.collision
@@ -128,29 +132,30 @@ class CompiledSafeCycle:
              q_leader: np.ndarray | None, q_dot_leader: np.ndarray) -> tuple[ControlStep, int]:
         """One cycle; returns the step and the mode code (the outputs are in ``outputs``)."""
         q = np.ascontiguousarray(q, dtype=np.float64)
-        q_dot = np.empty(q.shape[0])
-        code = safe_cycle(self.pointing.params, self.pointing.work, self.C, self.pairs, self.W,
-                          q, np.ascontiguousarray(p, dtype=np.float64),
-                          self._zero3 if p_dot is None
-                          else np.ascontiguousarray(p_dot, dtype=np.float64),
-                          self._leader(q_leader),
-                          q_dot_leader if q_dot_leader.size else self._leader_zero, q_dot)
-        w = self.pointing.outputs
-        m = int(w[OUT_M])
-        step = ControlStep(q_dot, q + q_dot * self._period_s, w[OUT_ERROR:OUT_ERROR + m].copy(),
-                           float(w[OUT_ANGLE]), float(w[OUT_DISTANCE]), STATUSES[code],
-                           float(w[OUT_SCALE]), int(w[OUT_AT_LIMIT]))
-        return step, int(self.outputs[W_MODE])
+        n = q.shape[0]
+        buf = np.empty(step_size(n))  # the step's arrays are views of this fresh buffer
+        code = safe_step_into(self.pointing.params, self.pointing.work, self.C, self.pairs,
+                              self.W, q, np.ascontiguousarray(p, dtype=np.float64),
+                              self._zero3 if p_dot is None
+                              else np.ascontiguousarray(p_dot, dtype=np.float64),
+                              self._leader(q_leader),
+                              q_dot_leader if q_dot_leader.size else self._leader_zero, buf)
+        v = buf[2 * n + 3:].tolist()
+        self._values = v
+        m = int(v[V_M])
+        step = ControlStep(buf[:n], buf[n:2 * n], buf[2 * n:2 * n + m], v[V_ANGLE],
+                           v[V_DISTANCE], STATUSES[code], v[V_SCALE], int(v[V_AT_LIMIT]))
+        return step, int(v[V_W + W_MODE])
 
     def info_fields(self) -> tuple:
         """(mode, min distance, closest pair, active, enforced, violation, contact) of the last
         cycle, for AvoidanceInfo."""
-        o = self.outputs
+        o = self._values[V_W:]
         i = int(o[W_CLOSEST])
         names = self.safe.collision.pair_names[i] if i >= 0 else ("", "")
         mode = self._modes.get(int(o[W_MODE]), self._primary)
-        return (mode, float(o[W_MIN_D]), names, int(o[W_ACTIVE]), int(o[W_ENFORCED]),
-                float(o[W_VIOLATION]), bool(o[W_CONTACT]))
+        return (mode, o[W_MIN_D], names, int(o[W_ACTIVE]), int(o[W_ENFORCED]), o[W_VIOLATION],
+                bool(o[W_CONTACT]))
 
     def contact_pairs(self) -> dict[int, float]:
         """The pairs within CONTACT_M at the last cycle, with their distances."""

@@ -44,9 +44,11 @@ class LeaderAhead:
     """
 
     def __init__(self, worker: ThreadPoolExecutor, loop: LeaderArmLoop, t_s: np.ndarray,
-                 measurement: MeasurementModel | None, block_rows: int = BLOCK_ROWS) -> None:
+                 measurement: MeasurementModel | None, block_rows: int | None = None) -> None:
         """``loop`` over the samples t_s; ``measurement`` None: the target is not the leader's
-        point (``measurements`` is None)."""
+        point (``measurements`` is None); ``block_rows`` None: ``BLOCK_ROWS``."""
+        block_rows = block_rows or BLOCK_ROWS
+        self.block_rows = block_rows
         self._loop = loop
         self.q_rad = loop.q_rad
         self.p_world_m = loop.p_world_m
@@ -111,9 +113,8 @@ class Streams:
     """What the follower loop waits for and hands on (:class:`stereotrack.fast.sim_loop.
     RowStreams`): the leader's rows before k; the clearance of its joints up to k."""
 
-    def __init__(self, leader: LeaderAhead, clearance: ClearanceBehind | None,
-                 block_rows: int = BLOCK_ROWS) -> None:
-        self.block_rows = block_rows
+    def __init__(self, leader: LeaderAhead, clearance: ClearanceBehind | None) -> None:
+        self.block_rows = leader.block_rows
         self._leader = leader
         self._clearance = clearance
 
