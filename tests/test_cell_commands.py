@@ -91,11 +91,14 @@ def test_cell_run_serves_both_robots_from_the_cell_file():
     text = (text.replace('server_ip = "192.168.1.1"', 'server_ip = "127.0.0.1"')
             .replace("port = 49152", f"port = {pf}").replace("port = 49153", f"port = {pl}"))
     cell = parse_cell_file(text)
+    # no RSI timeout in the emulated robots: on a loaded 2-core machine 100 late answers come
+    # within seconds; this test is about serving both robots (rsi bench checks the timing)
     with emulator_workers(2, "test-cell-run") as (wf, wl):
         def start():
-            wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000),
-                     ("127.0.0.1", pl), 4.0)
-            wf.start(emulator_config(cell.follower), ("127.0.0.1", pf), 4.0, 0.002)
+            wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
+                                         timeout_packets=None), ("127.0.0.1", pl), 4.0)
+            wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
+                     ("127.0.0.1", pf), 4.0, 0.002)
 
         frames = []
         summary = run_cell(cell, input_kind="scripted", duration_s=3.0, local=True,
