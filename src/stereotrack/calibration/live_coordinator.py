@@ -4,10 +4,11 @@ RSI loops that releases the leader's legs, takes the pictures and watches the ro
 Every ``tick_s`` it reads both sessions' last cycle. Pose j: it releases the leg (the
 follower's null-space goal first); once the leg's path has ended, ``settle_s`` has passed and
 every measured joint of both robots has stayed within ``rest_tol_deg`` over the last
-``rest_window_s``, from datagrams that kept coming, and each robot stands on its command within
-``rest_tol_deg`` (at rest), it takes the picture (:class:`~stereotrack.calibration.
-image_source.ImageSource`) with both robots' last datagrams' joints (their AIPos, not the
-commands), then releases the next leg; after the last picture it is done. It stops with
+``rest_window_s``, from datagrams that kept coming, each robot stands on its command within
+``rest_tol_deg`` and the follower's target has stayed fresh (at rest), it takes the picture
+(:class:`~stereotrack.calibration.image_source.ImageSource`) with both robots' last
+datagrams' joints (their AIPos, not the commands), then releases the next leg; after the last
+picture it is done. It stops with
 :class:`LiveDriveError` when a robot's datagrams stop (none within ``connect_timeout_s`` of the
 start, or none for ``stale_s``), a session reports a fault, the operator's input is lost, or
 the robots do not come to rest within ``rest_timeout_s`` of a leg's end.
@@ -31,6 +32,7 @@ import numpy as np
 from stereotrack.calibration.errors import CalibrationError
 from stereotrack.calibration.image_source import ImageSource
 from stereotrack.calibration.projection import project_points
+from stereotrack.rsi.pc.watchdog import WatchdogState
 
 __all__ = ["Capture", "Coordinator", "InView", "LiveDriveError", "RsiLiveSettings"]
 
@@ -210,13 +212,16 @@ class Coordinator(threading.Thread):
     def _at_rest(self, history: deque, now: float, tol: float) -> bool:
         """Both robots at rest over the window: their measured joints within ``tol``, from
         datagrams that kept coming (a new one at least every other sample, each robot: a
-        stall of the data is not rest), and each on its command within ``tol`` at the end."""
+        stall of the data is not rest), each on its command within ``tol`` at the end, and the
+        follower's target fresh throughout (a follower its watchdog holds is not pointing)."""
         w = self.settings.rest_window_s
         if not history or history[0][0] > now - 0.9 * w:
             return False
         for i in range(len(self.sessions)):
             records = [h[1 + i] for h in history]
             if len({r.ipoc for r in records}) < 0.5 * len(records):
+                return False
+            if i == 0 and any(r.watchdog != WatchdogState.FRESH for r in records):
                 return False
             Q = np.array([r.q_measured_rad for r in records])
             last = records[-1]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
 from typing import Any
 
 from stereotrack.errors import InvalidInputError
@@ -91,7 +92,7 @@ def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
             print(f"stereotrack cell calibrate --live: follower {cell.follower.server_ip}:"
                   f"{cell.follower.port}, leader {cell.leader.server_ip}:{cell.leader.port}, "
                   f"{len(poses)} poses; the leader moves while the enabling input is held",
-                  flush=True)
+                  file=sys.stderr, flush=True)  # stdout: the result (one JSON object)
             drive = run_live_rsi(cell, poses, source, follower=follower, leader=leader,
                                  emulated=False, operator=operator, local=args.local)
         finally:
