@@ -230,19 +230,24 @@ def _angle_errors(robot: Robot, q_rad: np.ndarray, p_world_m: np.ndarray) -> np.
         return angle_errors_rad(robot, q_rad, p_world_m)
 
 
-def _clearance_rows(collision: CollisionModel, q_rad: np.ndarray, q_leader: np.ndarray | None,
-                    rows: np.ndarray, threads: bool = True) -> np.ndarray:
-    """The clearance at the given samples: compiled (:mod:`stereotrack.fast.distances`, tested
-    against coal to 1e-9 m; over numba's threads with ``threads``), or with Pinocchio + coal
-    for geometry the compiled path lacks."""
+def clearance_function(collision: CollisionModel, q_leader: np.ndarray | None,
+                       threads: bool = True) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """(q_rad, rows) -> the clearance at those samples of the follower's joints q_rad (the
+    leader's from q_leader): compiled (:mod:`stereotrack.fast.distances`, tested against coal
+    to 1e-9 m; one set of distances for every call, so its bounds carry from call to call;
+    over numba's threads with ``threads``), or with Pinocchio + coal for geometry the compiled
+    path lacks."""
     from stereotrack.fast.distances import FastCellDistances, fast_clearance
 
-    ql = None if q_leader is None else q_leader[rows]
+    def leader_rows(rows: np.ndarray) -> np.ndarray | None:
+        return None if q_leader is None else q_leader[rows]
+
     try:
         fast = FastCellDistances(collision)
     except InvalidInputError:
-        return clearance_m(collision, q_rad[rows], ql)
-    return fast_clearance(fast, joint_rows(collision, q_rad[rows], ql), threads)[0]
+        return lambda q, rows: clearance_m(collision, q[rows], leader_rows(rows))
+    return lambda q, rows: fast_clearance(
+        fast, joint_rows(collision, q[rows], leader_rows(rows)), threads)[0]
 
 
 def simulate(
@@ -355,7 +360,7 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         theta = safe.angle_error_rad
         clearance = np.empty(K + 1)
         clearance[:K] = safe.clearance_m
-        clearance[K] = _clearance_rows(collision, run.q_rad, q_leader, np.array([K]))[0]
+        clearance[K] = clearance_function(collision, q_leader)(run.q_rad, np.array([K]))[0]
     elif config.avoid:
         all_rows()
         run = run_follower(controller, q0, p_ctrl[:K], p_dot_ctrl, progress)
@@ -368,9 +373,10 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         both = None
         if fast_controller.compiled:
             if ahead is not None and collision is not None:
-                behind = ClearanceBehind(
-                    worker, rows, lambda q, r, c=collision: _clearance_rows(
-                        c, q, q_leader, r, threads=False), K + 1)
+                # numba's thread pool is not for two threads at once: the worker's own loop
+                behind = ClearanceBehind(worker, rows,
+                                         clearance_function(collision, q_leader, threads=False),
+                                         K + 1)
             both = run_follower_with_angles_fast(controller, q0, p_ctrl[:K], p_dot_ctrl, p_true,
                                                  progress, _streams(ahead, behind))
         else:
@@ -390,7 +396,7 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
             clearance = behind.result()
         else:
             clearance = np.full(K + 1, np.nan)
-            clearance[rows] = _clearance_rows(collision, run.q_rad, q_leader, rows)
+            clearance[rows] = clearance_function(collision, q_leader)(run.q_rad, rows)
     return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
                      meas.p_world_m[:K], theta, q_leader, follower.speed_limit_rad_s,
                      time.perf_counter() - started, clearance,
