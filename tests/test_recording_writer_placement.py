@@ -18,7 +18,7 @@ from recording_loop import run_cell_in_process
 from stereotrack.recording import Recorder, RecorderOptions, SharedRing
 from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.taps import LeaderTap
-from stereotrack.recording.writer_placement import WriterPlacement
+from stereotrack.recording.writer_placement import WriterPlacement, raise_writer
 from stereotrack.rsi.protocol.codec import RobDatagram
 
 linux = pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="SCHED_IDLE is Linux only")
@@ -65,10 +65,11 @@ def test_the_writer_runs_under_sched_idle_off_the_servers_cpu(tmp_path):
 
 @linux
 def test_a_filling_ring_takes_the_writer_out_of_sched_idle(tmp_path):
-    """Rows pushed faster than the writer wakes (every 1 s), over half its 16-row ring: on
-    waking it leaves SCHED_IDLE to catch up, and says so; nothing is dropped."""
+    """Rows pushed faster than the writer wakes (every 3 s), over half its 16-row ring: the
+    producer raises it out of SCHED_IDLE at once (a starved writer could not), the writer
+    drains, goes back to SCHED_IDLE and says so; nothing is dropped."""
     with Recorder(tmp_path / "fill.mcap",
-                  options=RecorderOptions(capacity=16, poll_s=1.0)) as rec:
+                  options=RecorderOptions(capacity=16, poll_s=3.0)) as rec:
         layout = CycleLayout(6)
         rec._stream("leader", SimpleNamespace(n_joints=6, model=None,
                                               T_world_base=np.eye(4)), target=False)
@@ -79,8 +80,8 @@ def test_a_filling_ring_takes_the_writer_out_of_sched_idle(tmp_path):
         tap = LeaderTap(ring, layout)
         for k in range(12):
             tap(RobDatagram(k, (0.0,) * 6, delay=0), 0.004 * k, 50_000, None)
-        assert _policy_becomes(pid, os.SCHED_OTHER)
-        assert _policy_becomes(pid, os.SCHED_IDLE)  # drained: back to idle
+        assert os.sched_getscheduler(pid) == os.SCHED_OTHER  # by the producer, at push 8
+        assert _policy_becomes(pid, os.SCHED_IDLE)  # the writer woke and drained
     assert "left it 1 time(s) to catch up" in rec.report.placement
     assert rec.report.counts["/leader/cycle"] == 12 and rec.report.dropped["leader"] == 0
 
@@ -102,7 +103,7 @@ def test_unavailable_settings_warn_and_leave_the_writer_as_it_was(monkeypatch, c
     assert "no CPU besides the server's CPU 3" in caplog.text
     assert "SCHED_IDLE is not available" in caplog.text
     p.fill(0.99, 0.5)  # nothing to leave
-    assert p.catch_ups == 0
+    assert p.catch_ups == 0 and raise_writer(os.getpid()) is False
 
     def refuse(pid, c):
         raise PermissionError("not permitted")
@@ -141,5 +142,23 @@ def test_the_monitored_leaders_row_and_a_bad_record():
         s = rows[1]
         assert s[layout.IPOC] == 1236 and s[layout.ANSWERED] == 0
         assert np.isnan(s[layout.REPLY_NS]) and np.all(np.isnan(s[layout.P_MEASURED]))
+    finally:
+        ring.close()
+
+
+def test_the_ring_calls_when_its_reader_falls_behind_once_each_time():
+    """watch(4): the push that finds 4 records undrained calls back, once, until the reader
+    caught up to an eighth of that (here: none left); the full ring still drops and counts."""
+    ring = SharedRing(6, 1)
+    calls = []
+    ring.watch(4, lambda: calls.append(ring.pushed))
+    try:
+        for k in range(8):
+            ring.push([k])
+        assert calls == [4] and ring.dropped == 2
+        ring.drain()
+        for k in range(5):
+            ring.push([k])
+        assert calls == [4, 10]
     finally:
         ring.close()

@@ -15,9 +15,8 @@ follower's rows that carry one.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
-
-import numpy as np
 
 from stereotrack.rsi.pc.safety import Clamp
 from stereotrack.rsi.pc.watchdog import WatchdogState
@@ -33,8 +32,8 @@ def finite_or_none(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def _vector(v: np.ndarray) -> list[float | None] | None:
-    out = [finite_or_none(x) for x in v.tolist()]
+def _vector(v: Sequence[float]) -> list[float | None] | None:
+    out = [x if math.isfinite(x) else None for x in v]
     return None if all(x is None for x in out) else out
 
 
@@ -65,7 +64,9 @@ class CycleLayout:
         return [math.nan] * self.width
 
     # -- the messages of one row (the writer's side) ----------------------------------------
-    def cycle_message(self, row: np.ndarray) -> dict[str, Any]:
+    # ``row``: Python floats (a batch's ``rows.tolist()``: the writer's way, several times
+    # faster than numpy scalars) or a numpy row
+    def cycle_message(self, row: Sequence[float]) -> dict[str, Any]:
         wd = row[self.WATCHDOG]
         clamps = row[self.CLAMPS]
         return {
@@ -77,7 +78,7 @@ class CycleLayout:
             "pointing_error_deg": finite_or_none(math.degrees(row[self.ERROR])),
         }
 
-    def rsi_message(self, row: np.ndarray, late_ns: float) -> dict[str, Any]:
+    def rsi_message(self, row: Sequence[float], late_ns: float) -> dict[str, Any]:
         answered = row[self.ANSWERED] == 1.0
         reply = row[self.REPLY_NS]
         delay = row[self.DELAY]
@@ -91,7 +92,7 @@ class CycleLayout:
             "late": bool(answered and reply > late_ns),
         }
 
-    def target_message(self, row: np.ndarray) -> dict[str, Any] | None:
+    def target_message(self, row: Sequence[float]) -> dict[str, Any] | None:
         est = _vector(row[self.P_ESTIMATED])
         meas = _vector(row[self.P_MEASURED])
         if est is None and meas is None:

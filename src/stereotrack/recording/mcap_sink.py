@@ -48,6 +48,8 @@ class McapSink:
         self.counts: Counter[str] = Counter()
         """Messages written per topic."""
         self._closed = False
+        self._encode = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
+        """One encoder for every message (json.dumps with options makes one per call)."""
 
     def _channel(self, topic: str) -> int:
         ch = self._channels.get(topic)
@@ -64,7 +66,7 @@ class McapSink:
     def write(self, topic: str, t_ns: int, message: dict[str, Any]) -> None:
         """One message (a dict of JSON values, no NaN) at log time ``t_ns``."""
         ch = self._channel(topic)
-        data = json.dumps(message, separators=(",", ":"), allow_nan=False).encode()
+        data = self._encode(message).encode()
         self._sequence[topic] += 1
         self._writer.add_message(ch, log_time=int(t_ns), data=data, publish_time=int(t_ns),
                                  sequence=self._sequence[topic])

@@ -37,6 +37,7 @@ from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.ring import SharedRing
 from stereotrack.recording.taps import LOG_ROW_BYTES, LeaderTap, RingLogHandler, SessionTap
 from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport, writer_main
+from stereotrack.recording.writer_placement import raise_writer
 
 __all__ = ["Recorder", "robots_metadata", "run_metadata"]
 
@@ -108,6 +109,7 @@ class Recorder:
             raise StereotrackError(f"the recorder already has a {role} stream")
         layout = CycleLayout(robot.n_joints)
         ring = SharedRing(self.options.capacity, layout.width, "f8")
+        ring.watch(int(self.options.capacity * self.options.catch_up_fill), self._raise_writer)
         self._rings[role] = ring
         self._streams.append(StreamSpec(role, robot.n_joints, ring.spec, robot.model,
                                         robot.T_world_base.copy(), target, rsi))
@@ -157,8 +159,14 @@ class Recorder:
         self.set_summary({"robots": robots})
         self.run_over()
 
+    def _raise_writer(self) -> None:
+        """A ring fell behind (called from the loop's tap: one system call)."""
+        if self._proc is not None:
+            raise_writer(self._proc.pid)
+
     def run_over(self) -> None:
         """The real-time part is over: the writer leaves SCHED_IDLE to finish promptly."""
+        self._raise_writer()
         if self._conn is not None:
             try:
                 self._conn.send(("finishing",))

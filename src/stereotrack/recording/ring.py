@@ -23,6 +23,7 @@ interpreter's own barriers besides). ``head``, ``tail`` and ``dropped`` only gro
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from multiprocessing import shared_memory
 from typing import Any
 
@@ -82,17 +83,35 @@ class SharedRing:
         self._row_bytes = spec.width * np.dtype(spec.dtype).itemsize
         self._head = self._hdr[_HEAD]
         self._dropped = self._hdr[_DROPPED]
+        self._behind_rows = self.capacity
+        self._behind = False
+        self._on_behind: Callable[[], None] | None = None
 
     # -- the producer ------------------------------------------------------------------------
     def reserve(self) -> int:
         """The byte offset in :attr:`buffer` of the next free row, to be written and then
         :meth:`commit`-ted; -1: the ring is full, the record is dropped and counted."""
         head = self._head
-        if head - self._hdr[_TAIL] >= self.capacity:
-            self._dropped += 1
-            self._hdr[_DROPPED] = self._dropped
-            return -1
+        fill = head - self._hdr[_TAIL]
+        if fill >= self._behind_rows:
+            if not self._behind:
+                self._behind = True
+                if self._on_behind is not None:
+                    self._on_behind()
+            if fill >= self.capacity:
+                self._dropped += 1
+                self._hdr[_DROPPED] = self._dropped
+                return -1
+        elif self._behind and fill <= self._behind_rows >> 3:
+            self._behind = False
         return _HEADER * 8 + (head % self.capacity) * self._row_bytes
+
+    def watch(self, behind_rows: int, on_behind: Callable[[], None]) -> None:
+        """Call ``on_behind()`` (from :meth:`reserve`, so it must be quick and never raise)
+        when the consumer is ``behind_rows`` records behind, once each time it falls behind
+        (again after it caught up to an eighth of that or less)."""
+        self._behind_rows = max(1, min(int(behind_rows), self.capacity))
+        self._on_behind = on_behind
 
     def commit(self) -> None:
         """The reserved row is written: the consumer may take it."""

@@ -159,8 +159,8 @@ class RecordingWriter:
         spec = self.streams[role]
         sink = self.sink
         topic, timing = cycle_topic(role), rsi_topic(role)
-        for k, row in enumerate(rows):
-            t_ns = self.t_ns(float(row[L.T_S]))
+        for k, row in enumerate(rows.tolist()):  # Python floats: messages built faster
+            t_ns = self.t_ns(row[L.T_S])
             msg = L.cycle_message(row)
             if extra is not None:
                 msg.update({key: v for key, v in extra[k].items() if key != "p_true_world_m"})
@@ -175,8 +175,8 @@ class RecordingWriter:
                     target["p_true_world_m"] = p_true
                 if target is not None:
                     sink.write("/target", t_ns, target)
-            self._latest[role] = row
-            self._t_latest = max(self._t_latest, float(row[L.T_S]))
+            self._latest[role] = rows[k]
+            self._t_latest = max(self._t_latest, row[L.T_S])
             self.periodic()
 
     def periodic(self) -> None:

@@ -8,9 +8,11 @@
   pinned to all the other CPUs it may use (none left: it stays where it is, with a warning);
 * catching up: on a machine kept busy by other work, ``SCHED_IDLE`` can starve the writer.
   When a ring is over ``catch_up_fill`` full (default half: 130 s of a 4 ms cycle) the writer
-  returns to ``SCHED_OTHER`` at its nice value until its rings are drained, and it does so for
-  good at the end of the run, to finish the file promptly. A ring never blocks the loop either
-  way: a full ring drops and counts (:mod:`stereotrack.recording.ring`).
+  returns to ``SCHED_OTHER`` at its nice value until its rings are drained; a starved writer
+  cannot notice, so the ring's producer does it (:func:`raise_writer`, one system call when the
+  ring crosses that fill: :meth:`~stereotrack.recording.ring.SharedRing.watch`). At the end of
+  the run the recorder raises it for good, to finish the file promptly. A ring never blocks
+  the loop either way: a full ring drops and counts (:mod:`stereotrack.recording.ring`).
 
 Where a setting is not available (not Linux, not permitted) it logs a warning and the writer
 runs as before; :attr:`WriterPlacement.policy` and :attr:`WriterPlacement.cpus` say what holds.
@@ -21,7 +23,7 @@ from __future__ import annotations
 import logging
 import os
 
-__all__ = ["WriterPlacement"]
+__all__ = ["WriterPlacement", "raise_writer"]
 
 log = logging.getLogger(__name__)
 
@@ -90,22 +92,31 @@ class WriterPlacement:
         return True
 
     def fill(self, fraction: float, catch_up_fill: float) -> None:
-        """The rings' fullest fill (0..1) now: leave SCHED_IDLE above ``catch_up_fill``, go
-        back to it once drained (below an eighth of that)."""
+        """The rings' fullest fill (0..1) now: out of SCHED_IDLE above ``catch_up_fill`` (by
+        the writer itself, or already by the recorder: :func:`raise_writer`), back to it once
+        drained (below an eighth of that)."""
         if not self.idle_wanted or self._finished:
             return
-        if self.policy == "idle" and fraction > catch_up_fill:
+        idle_now = os.sched_getscheduler(0) == os.SCHED_IDLE
+        if idle_now and fraction > catch_up_fill:
             if self._set_idle(False):
-                self.catch_ups += 1
-                log.warning("recorder: a ring is %.0f %% full: the writer leaves SCHED_IDLE "
-                            "to catch up (nice %d)", 100 * fraction, self.nice)
-        elif self.policy == "ordinary" and fraction < catch_up_fill / 8:
-            self._set_idle(True)
+                self._caught_up(fraction)
+        elif not idle_now:
+            if self.policy == "idle":  # the recorder raised it
+                self.policy = "ordinary"
+                self._caught_up(fraction)
+            if fraction < catch_up_fill / 8:
+                self._set_idle(True)
+
+    def _caught_up(self, fraction: float) -> None:
+        self.catch_ups += 1
+        log.warning("recorder: a ring was %.0f %% full: the writer left SCHED_IDLE to catch "
+                    "up (nice %d)", 100 * fraction, self.nice)
 
     def finishing(self) -> None:
         """The run is over: an ordinary priority (nice) to drain and finish the file."""
         self._finished = True
-        if self.policy == "idle":
+        if self.idle_wanted and os.sched_getscheduler(0) == os.SCHED_IDLE:
             self._set_idle(False)
 
     def describe(self) -> str:
@@ -116,3 +127,19 @@ class WriterPlacement:
         if self.cpus is not None:
             what += ", CPUs " + ",".join(str(c) for c in self.cpus)
         return what
+
+
+def raise_writer(pid: int) -> bool:
+    """From the recorder's side (the writer may be starved and cannot do it itself): the writer
+    process ``pid`` out of SCHED_IDLE to SCHED_OTHER (its nice stays). Quick, never raises (a
+    ring's :meth:`~stereotrack.recording.ring.SharedRing.watch` calls it from the loop); False:
+    not done (not SCHED_IDLE, not available, not permitted, gone)."""
+    if not hasattr(os, "SCHED_IDLE"):
+        return False
+    try:
+        if os.sched_getscheduler(pid) != os.SCHED_IDLE:
+            return False
+        os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
+    except OSError:
+        return False
+    return True
