@@ -7,13 +7,15 @@ Each run is the real command a user types, ``stereotrack rsi demo --duration-s S
 (kind, the load average before it, p50 and p99 of its reply latency, late replies, samples the
 recorder dropped), then per kind the median of the runs' p50 and p99 and the p99 of all runs'
 samples pooled, with the ratio B / A and a 95 % interval for it from resampling the runs of
-each kind (a bootstrap over runs, seeded). Needs the extra ``record``.
+each kind (a bootstrap over runs, seeded). Needs the extra ``record``. ``--summarize DIR ...``
+prints the summary of runs kept before (``--keep DIR``), pooled over the folders given.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import subprocess
@@ -45,6 +47,8 @@ def run_one(kind: str, k: int, folder: Path, duration_s: float, extra: list[str]
                          + done.stderr[-2000:])
     server = json.loads(stats.read_text())["server"]
     found = _DROPPED.search(done.stderr)
+    if found is not None:
+        stats.with_suffix(".txt").write_text(found.group(0) + "\n")
     return {"k": k, "kind": kind, "load": load, "exit": done.returncode,
             "p50": server["reply_latency"]["p50_us"], "p99": server["reply_latency"]["p99_us"],
             "late": server["late_replies"], "samples": np.load(samples),
@@ -67,27 +71,24 @@ def _ratios(a: list[np.ndarray], b: list[np.ndarray], rng: np.random.Generator,
     return med, pooled
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=8, help="runs of each kind (default 8)")
-    ap.add_argument("--duration-s", type=float, default=20.0)
-    ap.add_argument("--keep", type=Path, default=None, help="keep the runs' files here")
-    ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
-    args = ap.parse_args()
-    order = (_ORDER * (args.runs // 4 + 1))[:2 * args.runs]
-    with tempfile.TemporaryDirectory() as tmp:
-        folder = args.keep or Path(tmp)
-        folder.mkdir(parents=True, exist_ok=True)
-        print(f"rsi demo --duration-s {args.duration_s:g} {' '.join(args.extra)}; order {order}")
-        print(f"{'run':>3} {'kind':>4} {'load':>5} {'p50 us':>7} {'p99 us':>7} {'late':>4} "
-              f"{'dropped':>7}  writer", flush=True)
-        runs = []
-        for k, kind in enumerate(order):
-            r = run_one(kind, k, folder, args.duration_s, args.extra)
-            runs.append(r)
-            print(f"{k:>3} {kind:>4} {r['load']:>5.2f} {r['p50']:>7.1f} {r['p99']:>7.1f} "
-                  f"{r['late']:>4} {'-' if r['dropped'] is None else r['dropped']:>7}  "
-                  f"{r['writer'] or '-'}", flush=True)
+def load_kept(folder: Path) -> list[dict]:
+    """The runs a ``--keep`` folder holds (their figures and samples)."""
+    runs = []
+    for stats in sorted(folder.glob("run*.json")):
+        kind = stats.stem[-1]
+        server = json.loads(stats.read_text())["server"]
+        note = stats.with_suffix(".txt")
+        found = _DROPPED.search(note.read_text()) if note.exists() else None
+        runs.append({"k": int(stats.stem[3:-1]), "kind": kind, "load": math.nan, "exit": 0,
+                     "p50": server["reply_latency"]["p50_us"],
+                     "p99": server["reply_latency"]["p99_us"], "late": server["late_replies"],
+                     "samples": np.load(stats.with_suffix(".npy")),
+                     "dropped": None if found is None else int(found.group(2)),
+                     "messages": None, "writer": None if found is None else found.group(3)})
+    return runs
+
+
+def summarize(runs: list[dict]) -> None:
     by = {kind: [r for r in runs if r["kind"] == kind] for kind in "AB"}
     print(f"\n{'':12} {'runs':>4} {'median p50':>10} {'median p99':>10} {'pooled p99':>10} "
           f"{'samples':>8}")
@@ -107,6 +108,35 @@ def main() -> None:
     dropped = [r["dropped"] for r in by["B"]]
     print(f"recorded runs: samples dropped {dropped}; exit status of the runs "
           f"{sorted({r['exit'] for r in runs})}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=8, help="runs of each kind (default 8)")
+    ap.add_argument("--duration-s", type=float, default=20.0)
+    ap.add_argument("--keep", type=Path, default=None, help="keep the runs' files here")
+    ap.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="DIR",
+                    help="no runs: the summary of the runs kept in these folders")
+    ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
+    args = ap.parse_args()
+    if args.summarize is not None:
+        summarize([r for d in args.summarize for r in load_kept(d)])
+        return
+    order = (_ORDER * (args.runs // 4 + 1))[:2 * args.runs]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        print(f"rsi demo --duration-s {args.duration_s:g} {' '.join(args.extra)}; order {order}")
+        print(f"{'run':>3} {'kind':>4} {'load':>5} {'p50 us':>7} {'p99 us':>7} {'late':>4} "
+              f"{'dropped':>7}  writer", flush=True)
+        runs = []
+        for k, kind in enumerate(order):
+            r = run_one(kind, k, folder, args.duration_s, args.extra)
+            runs.append(r)
+            print(f"{k:>3} {kind:>4} {r['load']:>5.2f} {r['p50']:>7.1f} {r['p99']:>7.1f} "
+                  f"{r['late']:>4} {'-' if r['dropped'] is None else r['dropped']:>7}  "
+                  f"{r['writer'] or '-'}", flush=True)
+    summarize(runs)
 
 
 if __name__ == "__main__":
