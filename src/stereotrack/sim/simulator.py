@@ -39,15 +39,16 @@ from stereotrack.collision import (
     clearance_m,
 )
 from stereotrack.collision.clearance import joint_rows
-from stereotrack.controller import HELD_STATUSES, PointingController
+from stereotrack.controller import PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import JointCentring, StandOffBand
 from stereotrack.robot import Robot
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
-from stereotrack.sim.follower import STATUS_CODES, FollowerRun, run_follower
+from stereotrack.sim.follower import FollowerRun, run_follower
 from stereotrack.sim.leader_arm import leader_loop
 from stereotrack.sim.measurement import MeasurementModel
 from stereotrack.sim.pipeline import ClearanceBehind, LeaderAhead, Streams
+from stereotrack.sim.run_summary import summarize
 from stereotrack.sim.scenarios import (
     DEFAULT_STATIC_TARGET_M,
     ScenarioDefaults,
@@ -55,12 +56,6 @@ from stereotrack.sim.scenarios import (
     scenario_defaults,
 )
 from stereotrack.sim.start import check_within_reach, default_q0_deg
-from stereotrack.sim.summary import (
-    RunSummary,
-    first_time_below,
-    limit_warnings,
-    summarize_errors,
-)
 from stereotrack.sim.target_estimates import ESTIMATORS, STREAMED_ESTIMATORS
 from stereotrack.tasks import make_task
 
@@ -408,48 +403,3 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
 
 def _streams(ahead: LeaderAhead | None, behind: ClearanceBehind | None) -> Streams | None:
     return None if ahead is None else Streams(ahead, behind)
-
-
-def summarize(result: SimResult) -> RunSummary:
-    """The figures of merit of a run (see :mod:`stereotrack.sim.summary`)."""
-    cfg = result.config
-    deg = np.degrees(result.angle_error_rad)
-    settle = scenario_defaults(cfg.scenario).settle_after_s
-    max_after, rms_after = summarize_errors(result.t_s, deg, settle)
-    ratio = np.abs(result.q_dot_rad_s) / result.speed_limit_rad_s
-    held = [STATUS_CODES[s] for s in HELD_STATUSES]
-    min_clearance = (None if result.clearance_m is None or not result.clearance_m.size
-                     else float(np.nanmin(result.clearance_m)))
-    warnings = []
-    if min_clearance is not None and min_clearance < 0:
-        k = int(np.nanargmin(result.clearance_m))
-        warnings.append(f"collision: the follower overlaps the leader or the cell by "
-                        f"{-min_clearance:.3f} m (at t = {result.t_s[k]:.2f} s)"
-                        + ("" if cfg.avoid else "; --avoid on keeps it clear"))
-    if result.follower_lower_rad is not None and result.follower_upper_rad is not None:
-        warnings += limit_warnings(result.t_s, result.q_rad, result.follower_lower_rad,
-                                   result.follower_upper_rad)
-    return RunSummary(
-        task=cfg.task,
-        scenario=cfg.scenario,
-        period_s=cfg.period_s,
-        duration_s=_time(float(result.t_s[-1])),
-        initial_error_deg=float(deg[0]),
-        final_error_deg=float(deg[-1]),
-        time_to_1deg_s=_time(first_time_below(result.t_s, deg, 1.0)),
-        time_to_0_1deg_s=_time(first_time_below(result.t_s, deg, 0.1)),
-        max_error_deg_after_settle=max_after,
-        rms_error_deg_after_settle=rms_after,
-        max_joint_speed_ratio=float(ratio.max()) if ratio.size else 0.0,
-        held_cycles=int(np.isin(result.status, held).sum()),
-        wall_time_s=result.wall_time_s,
-        min_clearance_m=min_clearance,
-        robot=result.follower_name,
-        compiled_path=result.compiled,
-        warnings=tuple(warnings),
-    )
-
-
-def _time(t_s: float | None) -> float | None:
-    """A sample time k T without the float noise of the product (0.948, not 0.9480000000000001)."""
-    return None if t_s is None else round(t_s, 9)
