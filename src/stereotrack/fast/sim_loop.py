@@ -80,19 +80,28 @@ class RowStreams(Protocol):
         """The loop's joints q_rad[0 .. k] are final."""
 
 
-def _blocks(K: int, progress: Callable[[int, int], None] | None,
-            streams: RowStreams | None) -> list[tuple[int, int, bool]]:
-    """The loop's blocks of cycles (k0, k1, whether to report progress before it): K // 20
-    with a progress report, else the streams' size (reporting every 5 %), else one."""
+def _run_blocks(K: int, progress: Callable[[int, int], None] | None,
+                streams: RowStreams | None, q_rad: np.ndarray,
+                block: Callable[[int, int], None]) -> None:
+    """Run a loop's cycles 0 .. K-1 as ``block(k0, k1)``: in K // 20 with a progress report
+    (one line every 5 %), in the streams' block size with streams (waiting for each block's
+    input rows, handing on its joints, then waiting for the last row), else at once."""
     chunk = max(streams.block_rows if streams is not None
                 else K // 20 if progress is not None else K, 1)
-    blocks = []
     last = -1
     for k0 in range(0, K, chunk):
+        k1 = min(k0 + chunk, K)
         step = 20 * k0 // K
-        blocks.append((k0, min(k0 + chunk, K), progress is not None and step > last))
+        if progress is not None and step > last:
+            progress(k0, K)
         last = step
-    return blocks
+        if streams is not None:
+            streams.ready(k1)
+        block(k0, k1)
+        if streams is not None:
+            streams.done(k1, q_rad)
+    if streams is not None:
+        streams.ready(K + 1)
 
 
 @kernel
@@ -174,16 +183,8 @@ def run_follower_with_angles_fast(
     theta = np.empty(K + 1)
     args = (fast.params, fast.work, P, P_dot, has_p_dot, P_true)
     warm(_follower_angles_kernel, (*args, 0, 0, *run[:4], theta), "compiled follower loop")
-    for k0, k1, report in _blocks(K, progress, streams):
-        if report:
-            progress(k0, K)
-        if streams is not None:
-            streams.ready(k1)
-        _follower_angles_kernel(*args, k0, k1, *run[:4], theta)
-        if streams is not None:
-            streams.done(k1, run.q_rad)
-    if streams is not None:
-        streams.ready(K + 1)
+    _run_blocks(K, progress, streams, run.q_rad,
+                lambda k0, k1: _follower_angles_kernel(*args, k0, k1, *run[:4], theta))
     work = np.zeros(work_shape(n))
     _angle_errors_kernel(fast.params, work, run.q_rad[K:], P_true[K:], theta[K:])
     run.angle_error_rad[:] = np.nan  # against the controller's target: not computed here
@@ -280,16 +281,8 @@ def run_safe_follower_fast(
     args = (pointing.params, pointing.work, fast.C, fast.pairs, fast.W, P, P_dot, has_p_dot, Ql,
             P_true)
     warm(_safe_follower_kernel, (*args, 0, 0, *run, q_dot_leader), "compiled safe follower loop")
-    for k0, k1, report in _blocks(K, progress, streams):
-        if report:
-            progress(k0, K)
-        if streams is not None:
-            streams.ready(k1)
-        _safe_follower_kernel(*args, k0, k1, *run, q_dot_leader)
-        if streams is not None:
-            streams.done(k1, run.q_rad)
-    if streams is not None:
-        streams.ready(K + 1)
+    _run_blocks(K, progress, streams, run.q_rad,
+                lambda k0, k1: _safe_follower_kernel(*args, k0, k1, *run, q_dot_leader))
     if P_true.shape[0]:  # the last sample's angle: one more forward kinematics
         work = np.zeros(work_shape(n))
         _angle_errors_kernel(pointing.params, work, run.q_rad[K:], P_true[K:],
