@@ -9,8 +9,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_record_argument", "cell_text", "check_extra", "per_run_recording",
-           "record_simulation", "recorder_options", "recording"]
+__all__ = ["add_alternate_argument", "add_record_argument", "cell_text", "check_extra",
+           "per_run_recording", "record_simulation", "recorder_options", "recording"]
 
 
 def add_record_argument(parser: argparse.ArgumentParser, *, image_hz: float = 0.0) -> None:
@@ -26,10 +26,20 @@ def add_record_argument(parser: argparse.ArgumentParser, *, image_hz: float = 0.
                         f"by the recorder (CPU-heavy; 0: none; default {image_hz:g})")
 
 
+def add_alternate_argument(parser: argparse.ArgumentParser) -> None:
+    """``--record-alternate CYCLES`` (a benchmark's: :mod:`stereotrack.recording.alternation`)."""
+    parser.add_argument("--record-alternate", type=int, default=0, metavar="CYCLES",
+                        help="--record, for benchmarks: record only every other block of "
+                        "CYCLES follower cycles (the first block is recorded), to compare "
+                        "recorded and unrecorded cycles within one run (0: every cycle; "
+                        "benchmarks/recording_latency_ab.py --within)")
+
+
 def recorder_options(args: argparse.Namespace) -> Any:
     from stereotrack.recording.writer import RecorderOptions
 
-    return RecorderOptions(tf_rate_hz=args.record_tf_hz, image_rate_hz=args.record_image_hz)
+    return RecorderOptions(tf_rate_hz=args.record_tf_hz, image_rate_hz=args.record_image_hz,
+                           alternate_cycles=getattr(args, "record_alternate", 0))
 
 
 def check_extra() -> None:

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from stereotrack.cli.arguments import tcp_port
-from stereotrack.cli.record_option import add_record_argument, recording
+from stereotrack.cli.record_option import add_alternate_argument, add_record_argument, recording
 
 __all__ = ["register"]
 
@@ -301,6 +301,7 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
                    "[us] as a NumPy array (percentiles pooled over runs)")
     _realtime_options(p, who="the server and both emulated robots")
     add_record_argument(p)
+    add_alternate_argument(p)
 
 
 def _realtime_options(p: argparse.ArgumentParser, who: str) -> None:

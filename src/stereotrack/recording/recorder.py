@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from stereotrack.errors import InvalidInputError, StereotrackError
+from stereotrack.recording.alternation import AlternatingGate
 from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.ring import SharedRing
 from stereotrack.recording.taps import LOG_ROW_BYTES, LeaderTap, RingLogHandler, SessionTap
@@ -91,6 +92,14 @@ class Recorder:
             raise InvalidInputError("--record", "a file in an existing folder", str(path))
         self.options = options or RecorderOptions()
         self.metadata = dict(metadata or {})
+        self.gate = (AlternatingGate(self.options.alternate_cycles)
+                     if self.options.alternate_cycles else None)
+        """Every other block of cycles only (:mod:`stereotrack.recording.alternation`)."""
+        if self.gate is not None:
+            self.metadata["recording"] = {
+                "alternate_cycles": str(self.gate.cycles),
+                "meaning": "only every other block of this many follower cycles is recorded "
+                "(the first block is): a benchmark's recording"}
         self.report: WriterReport | None = None
         self.clock_offset_ns = time.time_ns() - time.perf_counter_ns()
         """Wall clock minus the run clock (perf_counter), in the file as metadata."""
@@ -118,13 +127,14 @@ class Recorder:
     def tap_session(self, role: str, session: Any, *, target: bool) -> None:
         """Record a FollowerSession's cycles as ``role``."""
         ring = self._stream(role, session.robot, target=target)
-        session.recorder = SessionTap(ring, CycleLayout(session.robot.n_joints), target=target)
+        session.recorder = SessionTap(ring, CycleLayout(session.robot.n_joints), target=target,
+                                      gate=self.gate, drives_gate=role == "follower")
         self._hooks.append((session, "recorder"))
 
     def tap_leader(self, source: Any) -> None:
         """Record a monitored leader (LeaderRsiTarget) as ``leader``."""
         ring = self._stream("leader", source.robot, target=False)
-        source.recorder = LeaderTap(ring, CycleLayout(source.robot.n_joints))
+        source.recorder = LeaderTap(ring, CycleLayout(source.robot.n_joints), self.gate)
         self._hooks.append((source, "recorder"))
 
     def attach_server(self, server: Any) -> None:

@@ -13,7 +13,9 @@
 * ``pointing_error_deg``: the follower's pointing error over every recorded cycle where it is
   defined, ``max`` and ``rms`` (null without one);
 * ``reply_latency_us``: per robot, p50 / p99 / max of the recorded reply latencies;
-* ``complete``: the file ended with its footer (else: cut off, read to its last chunk).
+* ``complete``: the file ended with its footer (else: cut off, read to its last chunk);
+* ``alternate_cycles``: 0, or the block length of a benchmark's recording that holds only every
+  other block of follower cycles (``--record-alternate``; its gaps are deliberate).
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ class RecordingSummary:
     pointing_error_deg: dict[str, float | None]
     reply_latency_us: dict[str, dict[str, float | None]]
     cut_reason: str | None = None
+    alternate_cycles: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -66,6 +69,9 @@ class RecordingSummary:
             "pointing error [deg]: " + ("-" if e["max"] is None else
                                         f"max {e['max']:.4f}, RMS {e['rms']:.4f}"),
         ]
+        if self.alternate_cycles:
+            lines.append(f"recorded: every other block of {self.alternate_cycles} follower "
+                         "cycles only (--record-alternate: the gaps are deliberate)")
         for role, p in self.reply_latency_us.items():
             if p["p50"] is not None:
                 lines.append(f"{role} reply latency [us]: p50 {p['p50']:.0f}  p99 "
@@ -115,4 +121,11 @@ def summarize_recording(rec: Recording) -> RecordingSummary:
         late_by, late_replies, gaps, lost,
         {"max": float(err.max()) if err.size else None,
          "rms": float(np.sqrt(np.mean(err * err))) if err.size else None},
-        latency, rec.cut_reason)
+        latency, rec.cut_reason, _alternate_cycles(rec))
+
+
+def _alternate_cycles(rec: Recording) -> int:
+    try:
+        return int(rec.metadata.get("recording", {}).get("alternate_cycles", 0))
+    except ValueError:
+        return 0

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from stereotrack.recording.alternation import AlternatingGate
 from stereotrack.recording.cycle_record import WATCHDOG_STATES, CycleLayout
 from stereotrack.recording.ring import SharedRing
 
@@ -44,15 +45,24 @@ _WATCHDOG_CODE = {s.value: float(i) for i, s in enumerate(WATCHDOG_STATES)}
 class SessionTap:
     """Called with the session after each :meth:`finish` (module docstring)."""
 
-    def __init__(self, ring: SharedRing, layout: CycleLayout, *, target: bool) -> None:
+    def __init__(self, ring: SharedRing, layout: CycleLayout, *, target: bool,
+                 gate: AlternatingGate | None = None, drives_gate: bool = False) -> None:
         self.ring = ring
         self.layout = layout
         self.target = target
+        self.gate = gate
+        """Record only while it is open (None: always; :mod:`stereotrack.recording.alternation`)."""
+        self.drives_gate = drives_gate
+        """This session's answers open and close the gate (the follower's tap)."""
         self._pack = row_packer(layout)
         self._last: Any = None
         self._answered = 0
 
     def __call__(self, session: Any) -> None:
+        gate = self.gate
+        if gate is not None and not (gate.follow(session.stats.answered) if self.drives_gate
+                                     else gate.open):
+            return
         last = session.last
         if last is None or last is self._last:
             return
@@ -93,13 +103,18 @@ class SessionTap:
 class LeaderTap:
     """Called by a monitored leader with its datagram, arrival time and reply latency."""
 
-    def __init__(self, ring: SharedRing, layout: CycleLayout) -> None:
+    def __init__(self, ring: SharedRing, layout: CycleLayout,
+                 gate: AlternatingGate | None = None) -> None:
         self.ring = ring
         self.layout = layout
+        self.gate = gate
+        """Record only while it is open (None: always)."""
         self._pack = row_packer(layout)
         self._nan_q = (math.nan,) * layout.n_joints
 
     def __call__(self, msg: Any, t_s: float, reply_ns: int | None, p_m: Any) -> None:
+        if self.gate is not None and not self.gate.open:
+            return
         ring = self.ring
         offset = ring.reserve()
         if offset < 0:

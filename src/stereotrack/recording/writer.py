@@ -69,6 +69,9 @@ class RecorderOptions:
     """The CPU the server is pinned to: the writer runs on the others (None: not pinned)."""
     catch_up_fill: float = 0.5
     """A ring this full (fraction): the writer leaves SCHED_IDLE until it has caught up."""
+    alternate_cycles: int = 0
+    """Record only every other block of this many follower cycles (0: every cycle; a
+    benchmark's setting: :mod:`stereotrack.recording.alternation`)."""
 
     def __post_init__(self) -> None:
         for name in ("tf_rate_hz", "image_rate_hz"):
@@ -82,6 +85,10 @@ class RecorderOptions:
         if not (math.isfinite(self.catch_up_fill) and 0.0 < self.catch_up_fill < 1.0):
             raise InvalidInputError("catch_up_fill", "a fraction in (0, 1)",
                                     f"{self.catch_up_fill}")
+        n = self.alternate_cycles
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise InvalidInputError("--record-alternate", "a whole number of cycles >= 0 "
+                                    "(0: record every cycle)", repr(n))
 
 
 class StreamSpec(NamedTuple):

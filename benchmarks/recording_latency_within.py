@@ -1,0 +1,146 @@
+"""The server's reply latency in recorded and unrecorded cycles of the same runs:
+``python benchmarks/recording_latency_within.py --runs 6 --duration-s 60 -- --rt-priority 50
+--cpu 0``.
+
+Whole runs on this kind of machine differ by far more than the 5 % to be shown
+(benchmarks/recording_latency_ab.py; docs/recording.md). So each run here is the real command
+``stereotrack rsi demo --duration-s S --reply-samples .. <extra options>`` of one of two kinds,
+in the order ABBA BAAB ...:
+
+* B: ``--record run.mcap --record-alternate C``: the recorder records the follower's cycles
+  (and the leader's) in blocks 0, 2, 4, ... of C cycles and skips blocks 1, 3, 5, ...
+  (:mod:`stereotrack.recording.alternation`);
+* A: no recording: the control. Its samples are cut into the same blocks, so that any
+  difference between even and odd blocks that is not the recording's shows here.
+
+Of every run the first pair of blocks is left out (the start), and of every block its first
+``--skip`` samples (the writer's work on the last rows of a recorded block). Prints per run
+the p99 of its even and odd blocks' samples and their ratio, then for each kind the p99 of the
+even and the odd blocks pooled over its runs, their ratio, and a 95 % interval for the ratio
+from resampling pairs of adjacent blocks (seeded): B's ratio is the recording's effect, A's
+the noise of the method. Needs the extra ``record``. ``--summarize DIR`` prints the summary of
+runs kept before (``--keep DIR``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from stereotrack.recording.alternation import split_samples
+
+_ORDER = "ABBABAAB"
+_DROPPED = re.compile(r"recorded (\d+) messages to .* \((\d+) samples dropped; (.*)\)")
+
+
+def _command() -> list[str]:
+    exe = Path(sys.executable).with_name("stereotrack")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "stereotrack.cli.main"]
+
+
+def run_one(kind: str, k: int, folder: Path, args: argparse.Namespace) -> dict:
+    stats, samples = folder / f"run{k:02d}{kind}.json", folder / f"run{k:02d}{kind}.npy"
+    argv = [*_command(), "rsi", "demo", "--duration-s", f"{args.duration_s:g}",
+            "--stats-json", str(stats), "--reply-samples", str(samples), *args.extra]
+    if kind == "B":
+        argv += ["--record", str(folder / f"run{k:02d}B.mcap"),
+                 "--record-alternate", str(args.cycles)]
+    load = os.getloadavg()[0]
+    done = subprocess.run(argv, capture_output=True, text=True, check=False)
+    if not stats.exists():
+        raise SystemExit(f"run {k} ({kind}) wrote no figures (exit {done.returncode}):\n"
+                         + done.stderr[-2000:])
+    found = _DROPPED.search(done.stderr)
+    meta = {"kind": kind, "load": load, "exit": done.returncode, "cycles": args.cycles,
+            "skip": args.skip, "writer": None if found is None else found.group(0)}
+    stats.with_suffix(".meta.json").write_text(json.dumps(meta))
+    return _run(stats, meta)
+
+
+def _run(stats: Path, meta: dict) -> dict:
+    server = json.loads(stats.read_text())["server"]
+    blocks = split_samples(np.load(stats.with_suffix(".npy")), meta["cycles"], meta["skip"])
+    n = min(len(blocks.recorded), len(blocks.skipped))
+    pairs = [(blocks.recorded[i], blocks.skipped[i]) for i in range(1, n)]  # not the start
+    return {**meta, "k": int(stats.stem[3:5]), "late": server["late_replies"], "pairs": pairs}
+
+
+def load_kept(folder: Path) -> list[dict]:
+    return [_run(m.with_name(m.name.replace(".meta.json", ".json")), json.loads(m.read_text()))
+            for m in sorted(folder.glob("run*.meta.json"))]
+
+
+def _p99(parts: list[np.ndarray]) -> float:
+    return float(np.percentile(np.concatenate(parts), 99)) if parts else float("nan")
+
+
+def summarize(runs: list[dict], resamples: int = 2000) -> None:
+    rng = np.random.default_rng(17)
+    print(f"\n{'kind':22} {'runs':>4} {'pairs':>5} {'even p99':>9} {'odd p99':>9} "
+          f"{'even/odd':>8}  95 % over resampled pairs of blocks")
+    for kind, name in (("B", "B: recorded/skipped"), ("A", "A: no recording")):
+        pairs = [p for r in runs if r["kind"] == kind for p in r["pairs"]]
+        if not pairs:
+            continue
+        even, odd = _p99([p[0] for p in pairs]), _p99([p[1] for p in pairs])
+        boot = np.empty(resamples)
+        for i in range(resamples):
+            pick = rng.integers(0, len(pairs), len(pairs))
+            boot[i] = _p99([pairs[j][0] for j in pick]) / _p99([pairs[j][1] for j in pick])
+        lo, hi = np.percentile(boot, [2.5, 97.5])
+        print(f"{name:22} {sum(r['kind'] == kind for r in runs):>4} {len(pairs):>5} "
+              f"{even:>9.1f} {odd:>9.1f} {even / odd:>8.3f}  {lo:.3f} .. {hi:.3f}")
+    print(f"exit status of the runs {sorted({r['exit'] for r in runs})}")
+
+
+def _row(r: dict) -> str:
+    even, odd = _p99([p[0] for p in r["pairs"]]), _p99([p[1] for p in r["pairs"]])
+    return (f"{r['k']:>3} {r['kind']:>4} {r['load']:>5.2f} {len(r['pairs']):>5} {even:>8.1f} "
+            f"{odd:>8.1f} {even / odd:>6.3f} {r['late']:>4}  {r['writer'] or '-'}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=6, help="runs of each kind (default 6)")
+    ap.add_argument("--duration-s", type=float, default=60.0)
+    ap.add_argument("--cycles", type=int, default=250,
+                    help="cycles per block (default 250: 1 s at 4 ms)")
+    ap.add_argument("--skip", type=int, default=25,
+                    help="samples left out at the start of each block (default 25)")
+    ap.add_argument("--keep", type=Path, default=None, help="keep the runs' files here")
+    ap.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="DIR")
+    ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
+    args = ap.parse_args()
+    header = (f"{'run':>3} {'kind':>4} {'load':>5} {'pairs':>5} {'even p99':>8} {'odd p99':>8} "
+              f"{'ratio':>6} {'late':>4}  writer")
+    if args.summarize is not None:
+        runs = [r for d in args.summarize for r in load_kept(d)]
+        print(header)
+        for r in runs:
+            print(_row(r))
+        summarize(runs)
+        return
+    order = (_ORDER * (args.runs // 4 + 1))[:2 * args.runs]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        print(f"rsi demo --duration-s {args.duration_s:g} {' '.join(args.extra)}; blocks of "
+              f"{args.cycles} cycles, first {args.skip} of each left out; order {order}")
+        print(header, flush=True)
+        runs = []
+        for k, kind in enumerate(order):
+            runs.append(run_one(kind, k, folder, args))
+            print(_row(runs[-1]), flush=True)
+    summarize(runs)
+
+
+if __name__ == "__main__":
+    main()
