@@ -1,17 +1,17 @@
 """The server's reply latency in recorded and unrecorded cycles of the same runs:
-``python benchmarks/recording_latency_within.py --runs 6 --duration-s 60 -- --rt-priority 50
+``python benchmarks/recording_latency_within.py --runs 12 --duration-s 60 -- --rt-priority 50
 --cpu 0``.
 
 Whole runs on this kind of machine differ by far more than the 5 % to be shown
 (benchmarks/recording_latency_ab.py; docs/recording.md). So each run here is the real command
 ``stereotrack rsi demo --duration-s S --reply-samples .. <extra options>`` of one of two kinds,
-in the order ABBA BAAB ...:
 
 * B: ``--record run.mcap --record-alternate C``: the recorder records the follower's cycles
-  (and the leader's) in blocks 0, 2, 4, ... of C cycles and skips blocks 1, 3, 5, ...
-  (:mod:`stereotrack.recording.alternation`);
-* A: no recording: the control. Its samples are cut into the same blocks, so that any
-  difference between even and odd blocks that is not the recording's shows here.
+  (and the leader's) in blocks 0, 2, 4, ... of C cycles (default 25: 0.1 s) and skips blocks
+  1, 3, 5, ... (:mod:`stereotrack.recording.alternation`; its writer drains every 10 ms);
+* A (with ``--control``, in the order ABBA BAAB ...): no recording. Its samples are cut into
+  the same blocks, so that any difference between even and odd blocks that is not the
+  recording's shows here.
 
 Of every run the first pair of blocks is left out (the start), and of every block its first
 ``--skip`` samples (the writer's work on the last rows of a recorded block). Prints per run
@@ -66,11 +66,14 @@ def run_one(kind: str, k: int, folder: Path, args: argparse.Namespace) -> dict:
 
 
 def _run(stats: Path, meta: dict) -> dict:
-    server = json.loads(stats.read_text())["server"]
+    figures = json.loads(stats.read_text())
+    server = figures["server"]
     blocks = split_samples(np.load(stats.with_suffix(".npy")), meta["cycles"], meta["skip"])
     n = min(len(blocks.recorded), len(blocks.skipped))
     pairs = [(blocks.recorded[i], blocks.skipped[i]) for i in range(1, n)]  # not the start
-    return {**meta, "k": int(stats.stem[3:5]), "late": server["late_replies"], "pairs": pairs}
+    steal = (figures.get("machine") or {}).get("cpu_steal_fraction", float("nan"))
+    return {**meta, "k": int(stats.stem[3:5]), "late": server["late_replies"], "pairs": pairs,
+            "steal": steal}
 
 
 def load_kept(folder: Path) -> list[dict]:
@@ -103,24 +106,27 @@ def summarize(runs: list[dict], resamples: int = 2000) -> None:
 
 def _row(r: dict) -> str:
     even, odd = _p99([p[0] for p in r["pairs"]]), _p99([p[1] for p in r["pairs"]])
-    return (f"{r['k']:>3} {r['kind']:>4} {r['load']:>5.2f} {len(r['pairs']):>5} {even:>8.1f} "
-            f"{odd:>8.1f} {even / odd:>6.3f} {r['late']:>4}  {r['writer'] or '-'}")
+    return (f"{r['k']:>3} {r['kind']:>4} {r['load']:>5.2f} {r['steal']:>5.3f} "
+            f"{len(r['pairs']):>5} {even:>8.1f} {odd:>8.1f} {even / odd:>6.3f} {r['late']:>4}  "
+            f"{r['writer'] or '-'}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=6, help="runs of each kind (default 6)")
+    ap.add_argument("--runs", type=int, default=12, help="recorded runs (default 12)")
+    ap.add_argument("--control", action="store_true",
+                    help="as many runs without recording, alternating ABBA BAAB ...")
     ap.add_argument("--duration-s", type=float, default=60.0)
-    ap.add_argument("--cycles", type=int, default=250,
-                    help="cycles per block (default 250: 1 s at 4 ms)")
-    ap.add_argument("--skip", type=int, default=25,
-                    help="samples left out at the start of each block (default 25)")
+    ap.add_argument("--cycles", type=int, default=25,
+                    help="cycles per block (default 25: 0.1 s at 4 ms)")
+    ap.add_argument("--skip", type=int, default=5,
+                    help="samples left out at the start of each block (default 5: 20 ms)")
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs' files here")
     ap.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="DIR")
     ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
     args = ap.parse_args()
-    header = (f"{'run':>3} {'kind':>4} {'load':>5} {'pairs':>5} {'even p99':>8} {'odd p99':>8} "
-              f"{'ratio':>6} {'late':>4}  writer")
+    header = (f"{'run':>3} {'kind':>4} {'load':>5} {'steal':>5} {'pairs':>5} {'even p99':>8} "
+              f"{'odd p99':>8} {'ratio':>6} {'late':>4}  writer")
     if args.summarize is not None:
         runs = [r for d in args.summarize for r in load_kept(d)]
         print(header)
@@ -128,7 +134,8 @@ def main() -> None:
             print(_row(r))
         summarize(runs)
         return
-    order = (_ORDER * (args.runs // 4 + 1))[:2 * args.runs]
+    order = ((_ORDER * (args.runs // 4 + 1))[:2 * args.runs] if args.control
+             else "B" * args.runs)
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)

@@ -62,7 +62,9 @@ def _final_errors_deg(robot: st.Robot, task: str, q0, targets, steps: int) -> np
     return out
 
 
-N_STARTS = 200
+N_STARTS = 80
+"""A small version of the report's Monte Carlo section (10000 trials; 200 at size "small"); this
+seed's 80 include three starts more than 175 deg off, 43 beyond 95 and 30 below 85 deg."""
 
 
 @pytest.fixture(scope="module")

@@ -100,7 +100,12 @@ def test_aspos_undecided_while_the_correction_is_within_the_quantisation():
 
 
 def test_small_matrix_converges_over_loopback():
-    results = run_loopback(small_matrix())
+    # over real sockets and processes: the two cells with the leader's datagrams (both cycles,
+    # both modes, both ASPos readings); every cell of the small matrix runs in process above
+    cells = [c for c in small_matrix() if c.target == "leader"]
+    assert {(c.cycle_ms, c.mode, c.aspos) for c in cells} == {
+        (4, Mode.ABSOLUTE, "setpoint"), (12, Mode.RELATIVE, "static")}
+    results = run_loopback(cells)
     for r in results:
         assert r.converged, r
         assert r.aspos_reading == r.cell.aspos and r.robot_decimals == r.cell.precision

@@ -31,15 +31,18 @@ def add_alternate_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record-alternate", type=int, default=0, metavar="CYCLES",
                         help="--record, for benchmarks: record only every other block of "
                         "CYCLES follower cycles (the first block is recorded), to compare "
-                        "recorded and unrecorded cycles within one run (0: every cycle; "
-                        "benchmarks/recording_latency_ab.py --within)")
+                        "recorded and unrecorded cycles within one run; the writer then drains "
+                        "every 10 ms (0: every cycle; benchmarks/recording_latency_within.py)")
 
 
 def recorder_options(args: argparse.Namespace) -> Any:
     from stereotrack.recording.writer import RecorderOptions
 
+    alternate = getattr(args, "record_alternate", 0)
+    # alternating blocks: the writer drains every 10 ms (not 50), so that its work on a recorded
+    # block's last rows is over within the next block's first few cycles
     return RecorderOptions(tf_rate_hz=args.record_tf_hz, image_rate_hz=args.record_image_hz,
-                           alternate_cycles=getattr(args, "record_alternate", 0))
+                           alternate_cycles=alternate, poll_s=0.01 if alternate else 0.05)
 
 
 def check_extra() -> None:

@@ -14,7 +14,7 @@ and the writer finds its rings empty.
 :func:`split_samples` sorts a run's reply latencies (the server's samples, in the order of the
 answers: ``rsi demo --reply-samples``) into the recorded and the skipped blocks. It leaves out
 the first ``skip`` samples of each block, so that the writer's work on a recorded block's last
-rows (it drains every 50 ms) falls into neither kind.
+rows (with ``--record-alternate`` it drains every 10 ms, not 50) falls into neither kind.
 """
 
 from __future__ import annotations
