@@ -43,6 +43,10 @@ class PlannedPose:
     q_leader_rad: np.ndarray
 
 
+_STALL_STEPS = 25
+_STALL_RATIO = 0.9
+
+
 def _T(robot: Robot, q: np.ndarray) -> np.ndarray:
     x, R = robot.camera_pose(q)
     T = np.eye(4)
@@ -54,14 +58,22 @@ def solve_leader_ik(leader: Robot, T_world_tool0: np.ndarray, q0_rad: np.ndarray
                     max_steps: int = 300, damping: float = 1e-2) -> np.ndarray | None:
     """Joints putting the leader's tool0 (its camera frame) at a pose, None if not reached
     within 0.1 mm and 0.01 deg inside the joint range (damped least squares:
-    dq = J^T (J J^T + lambda^2 I)^-1 [p_d - p; log(R_d R^T)])."""
+    dq = J^T (J J^T + lambda^2 I)^-1 [p_d - p; log(R_d R^T)]). Given up early once the error
+    |p_d - p| [m] + |log(R_d R^T)| [rad] has fallen by less than a tenth over the last
+    ``_STALL_STEPS`` steps (out of reach, or held at a joint limit: most candidate poses)."""
     q = np.clip(np.asarray(q0_rad, dtype=float), leader.lower_rad, leader.upper_rad)
-    for _ in range(max_steps):
+    checkpoint = math.inf
+    for k in range(max_steps):
         x, R, J = leader.camera_state(q)
         e = np.concatenate([T_world_tool0[:3, 3] - x,
                             Rotation.from_matrix(T_world_tool0[:3, :3] @ R.T).as_rotvec()])
-        if np.linalg.norm(e[:3]) < 1e-4 and np.linalg.norm(e[3:]) < math.radians(0.01):
+        e_p, e_r = np.linalg.norm(e[:3]), np.linalg.norm(e[3:])
+        if e_p < 1e-4 and e_r < math.radians(0.01):
             return q
+        if k % _STALL_STEPS == 0:
+            if e_p + e_r > _STALL_RATIO * checkpoint:
+                return None
+            checkpoint = e_p + e_r
         dq = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e)
         q = np.clip(q + dq, leader.lower_rad, leader.upper_rad)
     return None
