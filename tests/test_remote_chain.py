@@ -29,7 +29,8 @@ def test_the_chain_through_a_bad_link():
     d = run_demo(load_cell_file(None), opts).to_dict()
     sp = d["setpoints"]
     # operator input in, leader motion out
-    assert sp["applied"] > 100 and d["cell"]["leader_travel_m"] > 0.2
+    assert sp["applied"] > 100 and d["cell"]["leader_travel_m"] > 0.2, {
+        k: d[k] for k in ("setpoints", "dropped_messages", "cell", "relay", "dead_man")}
     lat = d["command_latency_ms"]
     assert DELAY_MS - JITTER_MS <= lat["p50"] <= DELAY_MS + JITTER_MS + 40.0
     # the station's own estimate (offset 5 s taken out from the messages alone) agrees
