@@ -1,6 +1,6 @@
 """Recording every other block of cycles, to compare recorded and unrecorded cycles within one
 run (``rsi demo --record PATH.mcap --record-alternate CYCLES``;
-benchmarks/recording_latency_ab.py ``--within``).
+benchmarks/recording_latency_within.py).
 
 Runs on this kind of machine differ from each other by far more than the 5 % a recording may
 add to the server's reply latency (the host's load drifts; one 20 s run's p99 can be twice the
