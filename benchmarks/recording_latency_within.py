@@ -85,22 +85,36 @@ def _p99(parts: list[np.ndarray]) -> float:
     return float(np.percentile(np.concatenate(parts), 99)) if parts else float("nan")
 
 
-def summarize(runs: list[dict], resamples: int = 2000) -> None:
+def _ratio(pairs: list, rng: np.random.Generator, resamples: int) -> tuple[float, ...]:
+    """p99 of the even blocks, of the odd ones, their ratio and its 95 % interval over
+    resampled pairs of adjacent blocks."""
+    even, odd = _p99([p[0] for p in pairs]), _p99([p[1] for p in pairs])
+    boot = np.empty(resamples)
+    for i in range(resamples):
+        pick = rng.integers(0, len(pairs), len(pairs))
+        boot[i] = _p99([pairs[j][0] for j in pick]) / _p99([pairs[j][1] for j in pick])
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return even, odd, even / odd, lo, hi
+
+
+def summarize(runs: list[dict], calm_us: float, resamples: int = 2000) -> None:
+    """Per kind, over all runs and over the calm ones: the runs whose odd blocks (for B: the
+    unrecorded ones) had a p99 below ``calm_us``. That choice looks at the odd blocks only, so
+    a recording that raised the even blocks' latency would still show; by chance it keeps runs
+    whose odd blocks were low, which if anything raises the ratio."""
     rng = np.random.default_rng(17)
-    print(f"\n{'kind':22} {'runs':>4} {'pairs':>5} {'even p99':>9} {'odd p99':>9} "
+    print(f"\n{'kind':22} {'runs':>17} {'pairs':>5} {'even p99':>9} {'odd p99':>9} "
           f"{'even/odd':>8}  95 % over resampled pairs of blocks")
     for kind, name in (("B", "B: recorded/skipped"), ("A", "A: no recording")):
-        pairs = [p for r in runs if r["kind"] == kind for p in r["pairs"]]
-        if not pairs:
-            continue
-        even, odd = _p99([p[0] for p in pairs]), _p99([p[1] for p in pairs])
-        boot = np.empty(resamples)
-        for i in range(resamples):
-            pick = rng.integers(0, len(pairs), len(pairs))
-            boot[i] = _p99([pairs[j][0] for j in pick]) / _p99([pairs[j][1] for j in pick])
-        lo, hi = np.percentile(boot, [2.5, 97.5])
-        print(f"{name:22} {sum(r['kind'] == kind for r in runs):>4} {len(pairs):>5} "
-              f"{even:>9.1f} {odd:>9.1f} {even / odd:>8.3f}  {lo:.3f} .. {hi:.3f}")
+        mine = [r for r in runs if r["kind"] == kind]
+        calm = [r for r in mine if _p99([p[1] for p in r["pairs"]]) < calm_us]
+        for chosen, which in ((mine, "all"), (calm, f"odd p99 < {calm_us:g}")):
+            pairs = [p for r in chosen for p in r["pairs"]]
+            if not pairs:
+                continue
+            even, odd, ratio, lo, hi = _ratio(pairs, rng, resamples)
+            print(f"{name:22} {len(chosen):>3} {which:>13} {len(pairs):>5} {even:>9.1f} "
+                  f"{odd:>9.1f} {ratio:>8.3f}  {lo:.3f} .. {hi:.3f}")
     print(f"exit status of the runs {sorted({r['exit'] for r in runs})}")
 
 
@@ -121,6 +135,9 @@ def main() -> None:
                     help="cycles per block (default 25: 0.1 s at 4 ms)")
     ap.add_argument("--skip", type=int, default=5,
                     help="samples left out at the start of each block (default 5: 20 ms)")
+    ap.add_argument("--calm-us", type=float, default=300.0,
+                    help="also summarize the runs whose odd blocks' p99 is below this "
+                    "(default 300 us)")
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs' files here")
     ap.add_argument("--summarize", type=Path, nargs="+", default=None, metavar="DIR")
     ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
@@ -132,7 +149,7 @@ def main() -> None:
         print(header)
         for r in runs:
             print(_row(r))
-        summarize(runs)
+        summarize(runs, args.calm_us)
         return
     order = ((_ORDER * (args.runs // 4 + 1))[:2 * args.runs] if args.control
              else "B" * args.runs)
@@ -146,7 +163,7 @@ def main() -> None:
         for k, kind in enumerate(order):
             runs.append(run_one(kind, k, folder, args))
             print(_row(runs[-1]), flush=True)
-    summarize(runs)
+    summarize(runs, args.calm_us)
 
 
 if __name__ == "__main__":
