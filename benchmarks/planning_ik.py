@@ -8,11 +8,9 @@ drive over RSI does). Needs the extra ``calibrate``.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 import stereotrack.calibration.planning as planning
 from stereotrack.calibration.cell_model import CellModel
@@ -21,26 +19,18 @@ from stereotrack.cell import default_cell_file
 
 CASES = ((0, 20, False), (1, 20, True), (3, 8, True), (7, 12, False), (2, 20, True))
 """(seed, pictures, over RSI)."""
+early_ik = planning.solve_leader_ik
 
 
-def full_ik(leader, T, q0, max_steps=300, damping=1e-2):  # noqa: ANN001, ANN201
+def full_ik(leader, T, q0):  # noqa: ANN001, ANN201
     """The IK without the early exit (as before it)."""
-    q = np.clip(np.asarray(q0, dtype=float), leader.lower_rad, leader.upper_rad)
-    for _ in range(max_steps):
-        x, R, J = leader.camera_state(q)
-        e = np.concatenate([T[:3, 3] - x, Rotation.from_matrix(T[:3, :3] @ R.T).as_rotvec()])
-        if np.linalg.norm(e[:3]) < 1e-4 and np.linalg.norm(e[3:]) < math.radians(0.01):
-            return q
-        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e),
-                    leader.lower_rad, leader.upper_rad)
-    return None
+    return early_ik(leader, T, q0, give_up_stalled=False)
 
 
 def main() -> None:
     cell = default_cell_file()
     model = CellModel(cell)
     follower, leader = model.follower(model.Z_nominal), model.leader(model.X_nominal)
-    early = planning.solve_leader_ik
 
     def plan(ik, seed: int, n: int, rsi: bool) -> tuple[list, float]:
         planning.solve_leader_ik = ik
@@ -55,14 +45,14 @@ def main() -> None:
                     cell.intrinsics.T_camera_optical(), np.array(cell.operator.workspace_min_m),
                     np.array(cell.operator.workspace_max_m), n, seed)
         finally:
-            planning.solve_leader_ik = early
+            planning.solve_leader_ik = early_ik
         return poses, time.perf_counter() - t0
 
     print(f"{'seed':>4} {'pictures':>8} {'over':>6} {'same poses':>10} {'full IK s':>9} "
           f"{'early exit s':>12} {'ratio':>6}")
     for seed, n, rsi in CASES:
         a, t_full = plan(full_ik, seed, n, rsi)
-        b, t_early = plan(early, seed, n, rsi)
+        b, t_early = plan(early_ik, seed, n, rsi)
         same = len(a) == len(b) and all(
             np.array_equal(x.q_follower_rad, y.q_follower_rad)
             and np.array_equal(x.q_leader_rad, y.q_leader_rad) for x, y in zip(a, b, strict=True))

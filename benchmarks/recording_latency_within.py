@@ -27,23 +27,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+from recording_latency_ab import _DROPPED, _ORDER, _command  # this folder: the whole-run A/B
 
 from stereotrack.recording.alternation import split_samples
-
-_ORDER = "ABBABAAB"
-_DROPPED = re.compile(r"recorded (\d+) messages to .* \((\d+) samples dropped; (.*)\)")
-
-
-def _command() -> list[str]:
-    exe = Path(sys.executable).with_name("stereotrack")
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "stereotrack.cli.main"]
 
 
 def run_one(kind: str, k: int, folder: Path, args: argparse.Namespace) -> dict:

@@ -20,19 +20,6 @@ def leader():  # noqa: ANN201
     return model.leader(model.X_nominal)
 
 
-def _full_solve(leader, T, q0, max_steps=300, damping=1e-2):  # noqa: ANN001, ANN202
-    """The same damped least squares without the early exit."""
-    q = np.clip(np.asarray(q0, dtype=float), leader.lower_rad, leader.upper_rad)
-    for _ in range(max_steps):
-        x, R, J = leader.camera_state(q)
-        e = np.concatenate([T[:3, 3] - x, Rotation.from_matrix(T[:3, :3] @ R.T).as_rotvec()])
-        if np.linalg.norm(e[:3]) < 1e-4 and np.linalg.norm(e[3:]) < math.radians(0.01):
-            return q
-        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e),
-                    leader.lower_rad, leader.upper_rad)
-    return None
-
-
 def _pose(leader, q):  # noqa: ANN001, ANN202
     x, R = leader.camera_pose(q)
     T = np.eye(4)
@@ -53,7 +40,7 @@ def test_reached_poses_are_within_tolerance_and_failures_agree_with_the_full_sol
             T[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
             T[:3, 3] = leader.T_world_base[:3, 3] + rng.uniform(-2.5, 2.5, 3)
         q = solve_leader_ik(leader, T, q_start)
-        full = _full_solve(leader, T, q_start)
+        full = solve_leader_ik(leader, T, q_start, give_up_stalled=False)
         if q is None:
             assert full is None, k
             outcomes["refused"] += 1

@@ -55,12 +55,14 @@ def _T(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 
 def solve_leader_ik(leader: Robot, T_world_tool0: np.ndarray, q0_rad: np.ndarray,
-                    max_steps: int = 300, damping: float = 1e-2) -> np.ndarray | None:
+                    max_steps: int = 300, damping: float = 1e-2, give_up_stalled: bool = True
+                    ) -> np.ndarray | None:
     """Joints putting the leader's tool0 (its camera frame) at a pose, None if not reached
     within 0.1 mm and 0.01 deg inside the joint range (damped least squares:
     dq = J^T (J J^T + lambda^2 I)^-1 [p_d - p; log(R_d R^T)]). Given up early once the error
     |p_d - p| [m] + |log(R_d R^T)| [rad] has fallen by less than a tenth over the last
-    ``_STALL_STEPS`` steps (out of reach, or held at a joint limit: most candidate poses)."""
+    ``_STALL_STEPS`` steps (out of reach, or held at a joint limit: most candidate poses);
+    ``give_up_stalled=False``: all ``max_steps`` (the same answer, slower to fail)."""
     q = np.clip(np.asarray(q0_rad, dtype=float), leader.lower_rad, leader.upper_rad)
     checkpoint = math.inf
     for k in range(max_steps):
@@ -70,7 +72,7 @@ def solve_leader_ik(leader: Robot, T_world_tool0: np.ndarray, q0_rad: np.ndarray
         e_p, e_r = np.linalg.norm(e[:3]), np.linalg.norm(e[3:])
         if e_p < 1e-4 and e_r < math.radians(0.01):
             return q
-        if k % _STALL_STEPS == 0:
+        if give_up_stalled and k % _STALL_STEPS == 0:
             if e_p + e_r > _STALL_RATIO * checkpoint:
                 return None
             checkpoint = e_p + e_r

@@ -39,10 +39,10 @@ def recorder_options(args: argparse.Namespace) -> Any:
     from stereotrack.recording.writer import RecorderOptions
 
     alternate = getattr(args, "record_alternate", 0)
-    # alternating blocks: the writer drains every 10 ms (not 50), so that its work on a recorded
-    # block's last rows is over within the next block's first few cycles
+    # alternating blocks: the writer drains every 10 ms (not its 50), so that its work on a
+    # recorded block's last rows is over within the next block's first few cycles
     return RecorderOptions(tf_rate_hz=args.record_tf_hz, image_rate_hz=args.record_image_hz,
-                           alternate_cycles=alternate, poll_s=0.01 if alternate else 0.05)
+                           alternate_cycles=alternate, **({"poll_s": 0.01} if alternate else {}))
 
 
 def check_extra() -> None:
