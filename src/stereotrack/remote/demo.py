@@ -264,9 +264,15 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                                   rt_priority=CELL_RT_PRIORITY)
                 with station:
                     t_wait = time.perf_counter()
-                    while station.status is None:
+                    # up both ways: the cell's status here, and the cell has had a set-point of
+                    # ours (its subscriber's declaration reached this side: before that, Zenoh
+                    # sends the station's set-points nowhere)
+                    while (station.status is None
+                           or station.status.link.setpoint_age_ms is None):
                         if time.perf_counter() - t_wait > _LINK_UP_TIMEOUT_S:
-                            raise StereotrackError("no status from the cell through the link")
+                            raise StereotrackError(
+                                "no status from the cell through the link" if station.status
+                                is None else "the cell has no set-point from the station")
                         time.sleep(0.05)
                     log.info("demo: the link is up after %.1f s", time.perf_counter() - t_wait)
                     relay.arm()
