@@ -5,7 +5,8 @@ viewer was shown, not from what the software says.
 The stamp is one band at the top of the image, ``BITS`` cells of ``CELL_PX`` x ``CELL_PX``
 pixels, black (0) or white (1), most significant bit first: 32 bits of the frame number, then
 64 bits of the capture time in microseconds (the cell's clock), then 8 bits of check sum (the
-bytes' sum mod 256). Large cells survive H.264 at any usable bitrate; a reader that finds the
+bytes' sum plus 0xA5, mod 256: an all-black or all-white band is no stamp). Large cells
+survive H.264 at any usable bitrate; a reader that finds the
 check sum wrong returns None rather than a wrong figure. The JavaScript reader in the station
 page follows the same layout (``STAMP_LAYOUT``).
 """
@@ -27,7 +28,7 @@ STAMP_LAYOUT = {"cell_px": CELL_PX, "seq_bits": SEQ_BITS, "time_bits": TIME_BITS
 
 def _bits(seq: int, t_us: int) -> np.ndarray:
     payload = seq.to_bytes(4, "big") + t_us.to_bytes(8, "big")
-    raw = payload + bytes([sum(payload) % 256])
+    raw = payload + bytes([(sum(payload) + 0xA5) % 256])
     return np.unpackbits(np.frombuffer(raw, dtype=np.uint8))
 
 
@@ -51,7 +52,7 @@ def read_stamp(image_rgb: np.ndarray) -> tuple[int, float] | None:
     bits = np.array([luma[r + m:r + CELL_PX - m, c + m:c + CELL_PX - m].mean() > 127.5
                      for r, c in _cells(image_rgb.shape)], dtype=np.uint8)
     raw = np.packbits(bits).tobytes()
-    if sum(raw[:12]) % 256 != raw[12]:
+    if (sum(raw[:12]) + 0xA5) % 256 != raw[12]:
         return None
     return int.from_bytes(raw[:4], "big"), int.from_bytes(raw[4:12], "big") * 1e-6
 
