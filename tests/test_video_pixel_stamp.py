@@ -38,15 +38,22 @@ def test_the_stamp_survives_h264_and_a_damaged_one_is_refused():
     assert read == [(i + 1, pytest.approx(100.0 + 0.04 * i, abs=1e-6)) for i in range(20)]
     img = np.zeros((480, 640, 3), np.uint8)
     stamp(img, 7, 1.0)
-    img[0:8, 0:8] = 255 - img[0:8, 0:8]  # one bit flipped
+    img[0:10, 0:10] = 255 - img[0:10, 0:10]  # one bit flipped
     assert read_stamp(img) is None
     assert read_stamp(np.zeros((480, 640, 3), np.uint8)) is None
     assert read_stamp(np.full((480, 640, 3), 255, np.uint8)) is None
+    # side by side, scaled to half
+    cv2 = pytest.importorskip("cv2")
+    eyes = [np.random.default_rng(k).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+            for k in range(2)]
+    stamp(eyes[0], 99, 5.5)
+    sbs = cv2.resize(np.concatenate(eyes, axis=1), (640, 240), interpolation=cv2.INTER_AREA)
+    assert read_stamp(sbs, eyes=2) == (99, 5.5)
 
 
 def test_bad_input_is_refused():
     with pytest.raises(InvalidInputError):
-        stamp(np.zeros((4, 40, 3), np.uint8), 1, 0.0)
+        stamp(np.zeros((4, 100, 3), np.uint8), 1, 0.0)
     with pytest.raises(InvalidInputError):
         stamp(np.zeros((480, 640, 3), np.uint8), -1, 0.0)
     with pytest.raises(InvalidInputError):
