@@ -16,7 +16,10 @@ pytest.importorskip("cv2")
 
 def _frames(n, size=(320, 240), eyes=2):
     w, h = size
-    base = np.random.default_rng(0).integers(0, 256, (h, w + 4 * n, 3), dtype=np.uint8)
+    import cv2
+
+    noise = np.random.default_rng(0).integers(0, 256, (h, w + 4 * n, 3), dtype=np.uint8)
+    base = cv2.GaussianBlur(noise, (0, 0), 2.0)  # a camera's texture, not white noise
     for i in range(1, n + 1):
         e = tuple(np.ascontiguousarray(base[:, 4 * i:4 * i + w]) for _ in range(eyes))
         stamp(e[0], i, 10.0 + i / 30)
@@ -45,7 +48,7 @@ def test_frames_in_order_key_frames_where_asked_and_changes_take_effect():
             assert a.shape[1::-1] == out[0].size_px
             read.append(read_stamp(a, eyes=2))
     assert keys == [1, 31, 45, 50, 70]  # first, keyint (1 s), on request, new bitrate, new size
-    assert [r[0] for r in read] == list(range(1, 91))
+    assert [r and r[0] for r in read] == list(range(1, 91))
     kbit = [8 * sum(sizes[a:b]) / ((b - a) / 30) / 1e3 for a, b in ((5, 45), (52, 70))]
     assert 500 < kbit[0] < 1500 and kbit[1] < 0.6 * kbit[0], kbit
     assert enc.frames == 90 and enc.key_frames == 5

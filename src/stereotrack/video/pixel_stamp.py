@@ -2,12 +2,12 @@
 chain (encoder, link, decoder, browser): the chain's latency and order measured from what the
 viewer was shown, not from what the software says.
 
-The stamp is a band at the top left of the (left) eye: two rows of ``PER_ROW`` square cells,
+The stamp is a band at the top left of the (left) eye: four rows of ``PER_ROW`` square cells,
 each ``1 / GRID`` of the eye's width across, black (0) or white (1), most significant bit first:
 32 bits of the frame number, then 64 bits of the capture time in microseconds (the cell's
 clock), then 8 bits of check sum (the bytes' sum plus 0xA5, mod 256: an all-black or all-white
 band is no stamp). The layout is proportional to the eye's width, so a scaled picture (the
-encoder's lower resolutions) reads back too; cells of 1/64 of the width (10 px at 640) survive
+encoder's lower resolutions) reads back too; cells of 1/40 of the width (16 px at 640) survive
 H.264 at any usable bitrate. A reader that finds the check sum wrong returns None rather than a
 wrong figure. The station page's JavaScript reader follows ``STAMP_LAYOUT``.
 """
@@ -20,10 +20,10 @@ from stereotrack.errors import InvalidInputError
 
 __all__ = ["BITS", "GRID", "PER_ROW", "STAMP_LAYOUT", "read_stamp", "stamp"]
 
-GRID = 64
+GRID = 40
 SEQ_BITS, TIME_BITS, CHECK_BITS = 32, 64, 8
 BITS = SEQ_BITS + TIME_BITS + CHECK_BITS
-PER_ROW = BITS // 2
+PER_ROW = BITS // 4
 STAMP_LAYOUT = {"grid": GRID, "per_row": PER_ROW, "seq_bits": SEQ_BITS,
                 "time_bits": TIME_BITS, "check_bits": CHECK_BITS, "check_offset": 0xA5}
 
@@ -66,8 +66,8 @@ def _cells(shape: tuple[int, ...], eye_width_px: float, margin: float
     """Each cell's pixel rows and columns ``(r0, r1, c0, c1)``, ``margin`` of a cell cut off
     each side."""
     size = eye_width_px / GRID
-    if eye_width_px < 2 * GRID or shape[0] < 2 * size:
-        raise InvalidInputError("image", f"an eye >= {2 * GRID} px wide", f"{shape[1]}x{shape[0]}")
+    if eye_width_px < 128 or shape[0] < 4 * size:
+        raise InvalidInputError("image", "an eye >= 128 px wide", f"{shape[1]}x{shape[0]}")
     out = []
     for k in range(BITS):
         y, x = (k // PER_ROW) * size, (k % PER_ROW) * size
