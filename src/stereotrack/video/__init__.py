@@ -5,5 +5,4 @@ from stereotrack.video.frame import VideoFrame
 from stereotrack.video.pixel_stamp import read_stamp, stamp
 from stereotrack.video.source import CameraSource
 
-
 __all__ = ["CameraSource", "VideoFrame", "read_stamp", "stamp"]
