@@ -1,0 +1,169 @@
+"""The video's congestion control: the encoder's bitrate, then its picture size, then its frame
+rate, from what comes back from the viewers (RTCP receiver reports: loss, round trip; REMB, the
+receiver's estimate, where it sends one; the frames the viewer presented and their latency).
+
+Every ``update`` (twice a second), with the worst viewer's figures:
+
+* **congested** when the queueing delay (the round trip, or the glass-to-glass latency, over
+  its minimum seen) exceeds ``queue_s``, or the loss fraction exceeds ``loss_high`` (a lossy
+  link's random loss, a few per cent, is no congestion: retransmission covers it): the bitrate
+  times ``decrease`` (0.7), at most once per ``hold_s``;
+* **clean** (queueing under ``queue_s / 3``, loss under ``loss_low``) for ``clean_s``: the
+  bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB;
+* **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
+  reports come back, a key frame (the viewer lost the picture);
+* the picture size follows the bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
+  rung of ``scales`` down when ``bpp < bpp_low``, one up when the rung above would have
+  ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
+  smallest rung and still congested, and restored once clean.
+
+The encoder reopens (a key frame) on each change, so a bitrate change smaller than
+``min_change`` of the current one is not made. Pure: no clock of its own, no sockets.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["RateDecision", "VideoFeedback", "VideoRateControl"]
+
+
+@dataclass(frozen=True)
+class VideoFeedback:
+    """What came back from the viewers since the last update (the worst viewer's)."""
+
+    t_s: float
+    loss: float | None = None
+    """Fraction of RTP packets lost (the receiver report's), None: no report."""
+    rtt_s: float | None = None
+    latency_s: float | None = None
+    """Glass-to-glass latency of the frames presented lately (median), None: no report."""
+    remb_bps: float | None = None
+    t_report_s: float | None = None
+    """When the last receiver report came."""
+
+
+@dataclass(frozen=True)
+class RateDecision:
+    bitrate_bps: float
+    scale: float
+    """The picture's size relative to the source's (both sides)."""
+    fps_divisor: int
+    """Send every n-th frame."""
+    key_frame: bool
+    """The viewers need one now (reports back after a silence)."""
+
+
+class VideoRateControl:
+    """Module docstring. Args: size_px: the full picture's (width, height), all eyes side by
+    side; fps: the source's rate."""
+
+    def __init__(self, size_px: tuple[int, int], fps: float, *, start_bps: float = 4e6,
+                 min_bps: float = 300e3, max_bps: float = 6e6,
+                 scales: tuple[float, ...] = (1.0, 0.75, 0.5, 0.375, 0.25),
+                 queue_s: float = 0.12, loss_high: float = 0.12, loss_low: float = 0.06,
+                 decrease: float = 0.7, increase: float = 1.15, hold_s: float = 1.5,
+                 clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
+                 bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08
+                 ) -> None:
+        self.size_px = (int(size_px[0]), int(size_px[1]))
+        self.fps = float(fps)
+        self.min_bps, self.max_bps = float(min_bps), float(max_bps)
+        self.bitrate_bps = min(max(float(start_bps), self.min_bps), self.max_bps)
+        self.scales = scales
+        self.rung = 0
+        self.fps_divisor = 1
+        self.queue_s, self.loss_high, self.loss_low = queue_s, loss_high, loss_low
+        self.decrease, self.increase = decrease, increase
+        self.hold_s, self.clean_s, self.silent_s = hold_s, clean_s, silent_s
+        self.bpp_low, self.bpp_high = bpp_low, bpp_high
+        self.min_fps, self.min_change = min_fps, min_change
+        self.rtt_min_s = math.inf
+        self.latency_min_s = math.inf
+        self.changes = 0
+        self._t_changed = -math.inf
+        self._t_clean_since: float | None = None
+        self._silent = False
+        for rung in range(len(scales)):  # start on the rung the start bitrate affords
+            self.rung = rung
+            if self._bpp(rung) >= self.bpp_low:
+                break
+
+    def _bpp(self, rung: int) -> float:
+        w, h = self.size_px
+        s = self.scales[rung]
+        return self.bitrate_bps / (w * h * s * s * self.fps / self.fps_divisor)
+
+    def output_size_px(self) -> tuple[int, int]:
+        """The encoder's size on the current rung (even)."""
+        s = self.scales[self.rung]
+        w, h = self.size_px
+        return max(16, int(w * s) // 4 * 4), max(16, int(h * s) // 4 * 4)
+
+    def decision(self, key_frame: bool = False) -> RateDecision:
+        return RateDecision(self.bitrate_bps, self.scales[self.rung], self.fps_divisor,
+                            key_frame)
+
+    def queueing_s(self, fb: VideoFeedback) -> float | None:
+        """The delay over its minimum seen (round trip, or latency), None: no figure."""
+        out = []
+        if fb.rtt_s is not None and math.isfinite(fb.rtt_s) and fb.rtt_s > 0:
+            self.rtt_min_s = min(self.rtt_min_s, fb.rtt_s)
+            out.append(fb.rtt_s - self.rtt_min_s)
+        if fb.latency_s is not None and math.isfinite(fb.latency_s):
+            self.latency_min_s = min(self.latency_min_s, fb.latency_s)
+            out.append(fb.latency_s - self.latency_min_s)
+        return max(out) if out else None
+
+    def update(self, fb: VideoFeedback) -> RateDecision:
+        """One step (module docstring)."""
+        t = fb.t_s
+        if fb.t_report_s is None or t - fb.t_report_s > self.silent_s:
+            self._silent = fb.t_report_s is not None
+            self._t_clean_since = None
+            return self.decision()
+        key = self._silent
+        self._silent = False
+        q = self.queueing_s(fb)
+        loss = fb.loss or 0.0
+        congested = loss > self.loss_high or (q is not None and q > self.queue_s)
+        clean = loss < self.loss_low and (q is None or q < self.queue_s / 3)
+        target = self.bitrate_bps
+        if congested:
+            self._t_clean_since = None
+            if t - self._t_changed >= self.hold_s:
+                if target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1:
+                    if self.min_fps * self.fps_divisor * 2 <= self.fps:
+                        self.fps_divisor *= 2
+                        self._t_changed = t
+                        self.changes += 1
+                target = target * self.decrease
+        elif clean:
+            if self._t_clean_since is None:
+                self._t_clean_since = t
+            elif t - self._t_clean_since >= self.clean_s and t - self._t_changed >= self.hold_s:
+                if self.fps_divisor > 1:
+                    self.fps_divisor //= 2
+                    self._t_changed = t
+                    self.changes += 1
+                else:
+                    target = target * self.increase
+                self._t_clean_since = t
+        else:
+            self._t_clean_since = None
+        if fb.remb_bps is not None and fb.remb_bps > 0:
+            target = min(target, fb.remb_bps)
+        target = min(max(target, self.min_bps), self.max_bps)
+        if abs(target - self.bitrate_bps) > self.min_change * self.bitrate_bps:
+            self.bitrate_bps = target
+            self._t_changed = t
+            self.changes += 1
+            self._resize()
+        return self.decision(key)
+
+    def _resize(self) -> None:
+        if self._bpp(self.rung) < self.bpp_low and self.rung < len(self.scales) - 1:
+            self.rung += 1
+        elif self.rung > 0 and self._bpp(self.rung - 1) > self.bpp_high:
+            self.rung -= 1

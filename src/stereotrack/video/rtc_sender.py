@@ -1,0 +1,330 @@
+"""The cell's video sender: frames from a camera source, encoded once (H.264, both eyes side by
+side in one picture, in lockstep), sent to each viewer over WebRTC (aiortc: ICE, DTLS-SRTP,
+RTP with NACK retransmission), the bitrate, size and rate adapted to what comes back.
+
+    CameraSource --read--> capture thread --H264Encoder--> each viewer's PreEncodedTrack
+                                                            --aiortc (asyncio thread)--> viewer
+
+* :meth:`VideoSender.answer`: a viewer's SDP offer (it came over the authenticated link) to
+  the cell's answer (a :class:`concurrent.futures.Future`); the viewer is known by its ``vid``.
+  The answer's DTLS fingerprint is the cell's certificate's; aiortc checks the viewer's DTLS
+  certificate against the offer's fingerprint and sends no media otherwise.
+* Key frames: the first for each viewer, on a viewer's PLI or FIR, when its receiver reports
+  come back after a silence (a cut link), and every ``keyint_s``.
+* :meth:`VideoSender.presented`: the frames a viewer presented (RTP timestamp, presentation
+  time on the cell's clock): their glass-to-glass latency, ``t_presented - t_capture`` with
+  ``t_capture = pts / 90 kHz``, ``pts = rtp - rtp_origin (mod 2**32)`` unwrapped to the
+  capture nearest before now; the rate control reads it too.
+* :meth:`VideoSender.figures`: the sender's figures (rate, size, latency, the camera's state:
+  ``camera_age_s`` since its last frame), for the cell's status.
+
+Thread-safe: the capture thread and the asyncio thread share only a lock-guarded state.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import logging
+import threading
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from stereotrack.video.encoder import H264Encoder
+from stereotrack.video.rate_control import VideoFeedback, VideoRateControl
+from stereotrack.video.rtc_setup import (
+    aiortc_module,
+    allow_loopback,
+    h264_preferences,
+    observe_rtcp,
+    rtc_configuration,
+)
+from stereotrack.video.rtc_track import make_track
+
+__all__ = ["VideoSender", "capture_time_s"]
+
+log = logging.getLogger(__name__)
+
+_WRAP_S = 2**32 / 90000.0
+
+
+def capture_time_s(rtp: int, rtp_origin: int, now_s: float) -> float:
+    """The capture time of the frame with RTP timestamp ``rtp`` (module docstring): the
+    ``pts / 90 kHz`` of the 2**32 wrap nearest before ``now_s``."""
+    t = ((int(rtp) - int(rtp_origin)) % 2**32) / 90000.0
+    k = np.floor((now_s - t) / _WRAP_S + 0.5)
+    return float(t + k * _WRAP_S)
+
+
+class _Viewer:
+    def __init__(self, vid: str, pc: Any, track: Any) -> None:
+        self.vid, self.pc, self.track = vid, pc, track
+        self.sender: Any = None
+        self.key_wanted = True
+        self.t_report_s: float | None = None
+        self.silent = False
+        self.remb_bps: float | None = None
+        self.loss: float | None = None
+        self.rtt_s: float | None = None
+        self.plis = 0
+        self.nacks = 0
+        self.latencies: deque[tuple[float, float]] = deque(maxlen=600)
+        self.presented = 0
+
+    def on_rtcp(self, packet: Any) -> None:
+        from aiortc.rtp import RtcpPsfbPacket, RtcpRrPacket, RtcpRtpfbPacket, unpack_remb_fci
+
+        now = time.perf_counter()
+        if isinstance(packet, RtcpRrPacket):
+            if self.t_report_s is not None and now - self.t_report_s > 1.0:
+                self.key_wanted = True  # back after a silence: the picture is lost there
+            self.t_report_s = now
+        elif isinstance(packet, RtcpPsfbPacket) and packet.fmt in (1, 4):  # PLI, FIR
+            self.plis += 1
+            self.key_wanted = True
+        elif isinstance(packet, RtcpPsfbPacket) and packet.fmt == 15:
+            try:
+                self.remb_bps = float(unpack_remb_fci(packet.fci)[0])
+            except ValueError:
+                pass
+        elif isinstance(packet, RtcpRtpfbPacket) and packet.fmt == 1:
+            self.nacks += 1
+
+
+class VideoSender:
+    """Module docstring. Args: source: a :class:`~stereotrack.video.source.CameraSource`
+    (closed with the sender); start_bps/max_bps: the encoder's start and highest bitrate;
+    loopback: 127.0.0.1 among the ICE candidates (the demo, tests); max_viewers: more are
+    refused (each costs the sender's CPU)."""
+
+    def __init__(self, source: Any, *, start_bps: float = 4e6, max_bps: float = 6e6,
+                 keyint_s: float = 2.0, loopback: bool = False, max_viewers: int = 4) -> None:
+        aiortc_module()
+        if loopback:
+            allow_loopback()
+        self.source = source
+        w, h = source.size_px
+        self.eyes = int(source.eyes)
+        self.fps = float(source.fps)
+        self.control = VideoRateControl((w * self.eyes, h), self.fps, start_bps=start_bps,
+                                        max_bps=max_bps)
+        self.encoder = H264Encoder(self.control.output_size_px(), self.fps,
+                                   self.control.bitrate_bps, keyint_s=keyint_s)
+        self.max_viewers = int(max_viewers)
+        self.viewers: dict[str, _Viewer] = {}
+        self.frames_in = 0
+        self.frames_encoded = 0
+        self.source_skipped = 0
+        self.skipped_seqs: set[int] = set()
+        self.encode_cpu_s = 0.0
+        self.t_last_frame_s: float | None = None
+        self._sent_times: deque[tuple[float, int]] = deque(maxlen=1000)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._loop = asyncio.new_event_loop()
+        self._threads: list[threading.Thread] = []
+
+    # -- life cycle --------------------------------------------------------------------------
+    def start(self) -> VideoSender:
+        for name, target in (("loop", self._loop.run_forever), ("capture", self._capture)):
+            th = threading.Thread(target=target, name=f"video-{name}", daemon=True)
+            th.start()
+            self._threads.append(th)
+        asyncio.run_coroutine_threadsafe(self._control_loop(), self._loop)
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._loop.is_running():
+            fut = asyncio.run_coroutine_threadsafe(self._close_all(), self._loop)
+            try:
+                fut.result(timeout=5.0)
+            except (concurrent.futures.TimeoutError, RuntimeError) as exc:
+                log.warning("video: viewers not closed cleanly: %s", exc)
+            self._loop.call_soon_threadsafe(self._loop.stop)
+        for th in self._threads:
+            th.join(timeout=3.0)
+        self.source.close()
+
+    async def _close_all(self) -> None:
+        for v in list(self.viewers.values()):
+            await v.pc.close()
+        self.viewers.clear()
+
+    def __enter__(self) -> VideoSender:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- viewers -----------------------------------------------------------------------------
+    def answer(self, vid: str, sdp: str, sdp_type: str = "offer") -> concurrent.futures.Future:
+        """The answer ``(sdp, "answer")`` to a viewer's offer, as a future (an exception in
+        it: the offer refused)."""
+        return asyncio.run_coroutine_threadsafe(self._answer(vid, sdp, sdp_type), self._loop)
+
+    async def _answer(self, vid: str, sdp: str, sdp_type: str) -> tuple[str, str]:
+        from aiortc import RTCPeerConnection, RTCSessionDescription
+
+        if sdp_type != "offer":
+            raise ValueError(f"expected an SDP offer, got {sdp_type!r}")
+        old = self.viewers.pop(vid, None)
+        if old is not None:
+            await old.pc.close()
+        if len(self.viewers) >= self.max_viewers:
+            raise ValueError(f"{len(self.viewers)} viewers already (at most {self.max_viewers})")
+        pc = RTCPeerConnection(rtc_configuration())
+        try:
+            # made before the offer is read, so that the offer's video takes it (H.264 only)
+            transceiver = pc.addTransceiver("video", direction="sendonly")
+            h264_preferences(transceiver)
+            await pc.setRemoteDescription(RTCSessionDescription(sdp=sdp, type="offer"))
+            if transceiver.mid is None or not transceiver._codecs:
+                raise ValueError("the offer has no H.264 video (packetization mode 1)")
+            track = make_track(self._loop)
+            viewer = _Viewer(vid, pc, track)
+            sender = pc.addTrack(track)
+            track.sender = viewer.sender = sender
+            observe_rtcp(sender, viewer.on_rtcp)
+            await pc.setLocalDescription(await pc.createAnswer())
+        except Exception:
+            await pc.close()
+            raise
+
+        @pc.on("connectionstatechange")
+        async def _state() -> None:
+            log.info("video: viewer %s %s", vid, pc.connectionState)
+            if pc.connectionState in ("failed", "closed") and self.viewers.get(vid) is viewer:
+                self.viewers.pop(vid, None)
+                await pc.close()
+
+        self.viewers[vid] = viewer
+        return pc.localDescription.sdp, pc.localDescription.type
+
+    def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
+        """A viewer presented these frames: ``(rtp_timestamp, t_presented_s)``, the time on
+        the cell's clock (module docstring). Unknown viewers and frames before the RTP origin
+        is known are ignored."""
+        self._loop.call_soon_threadsafe(self._presented, vid, frames)
+
+    def _presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
+        v = self.viewers.get(vid)
+        origin = None if v is None else v.track.rtp_origin
+        if v is None or origin is None:
+            return
+        now = time.perf_counter()
+        for rtp, t_presented in frames:
+            t_cap = capture_time_s(rtp, origin, now)
+            lat = t_presented - t_cap
+            if -1.0 < lat < 30.0:
+                v.latencies.append((t_presented, lat))
+                v.presented += 1
+
+    # -- the control loop (asyncio thread) ---------------------------------------------------
+    async def _control_loop(self) -> None:
+        while not self._stop.is_set():
+            await asyncio.sleep(0.5)
+            try:
+                await self._control_step()
+            except Exception as exc:  # noqa: BLE001 (a figure lost, never the loop)
+                log.warning("video: rate control step failed: %s", exc)
+
+    async def _control_step(self) -> None:
+        now = time.perf_counter()
+        worst: dict[str, Any] = {"loss": None, "rtt": None, "lat": None, "remb": None,
+                                 "t_report": None}
+        for v in list(self.viewers.values()):
+            for s in (await v.sender.getStats()).values():
+                if getattr(s, "type", "") == "remote-inbound-rtp":
+                    v.loss, v.rtt_s = s.fractionLost, s.roundTripTime
+            lat = [x for t, x in v.latencies if t > now - 1.0]
+            figures = {"loss": v.loss, "rtt": v.rtt_s, "remb": v.remb_bps,
+                       "lat": float(np.median(lat)) if lat else None, "t_report": v.t_report_s}
+            for k, x in figures.items():
+                if x is None:
+                    continue
+                if worst[k] is None:
+                    worst[k] = x
+                else:
+                    worst[k] = min(worst[k], x) if k in ("remb", "t_report") else max(worst[k], x)
+        if not self.viewers:
+            return
+        d = self.control.update(VideoFeedback(now, worst["loss"], worst["rtt"], worst["lat"],
+                                              worst["remb"], worst["t_report"]))
+        with self._lock:
+            if d.key_frame:
+                for v in self.viewers.values():
+                    v.key_wanted = True
+
+    # -- the capture thread ------------------------------------------------------------------
+    def _capture(self) -> None:
+        last_seq: int | None = None
+        timeout = max(0.5, 3.0 / self.fps)
+        while not self._stop.is_set():
+            frame = self.source.read(timeout)
+            if frame is None:
+                continue
+            self.t_last_frame_s = time.perf_counter()
+            self.frames_in += 1
+            if last_seq is not None and frame.seq > last_seq + 1:
+                self.source_skipped += frame.seq - last_seq - 1
+            last_seq = frame.seq
+            viewers = list(self.viewers.values())
+            if not viewers or self.frames_in % self.control.fps_divisor:
+                self._skip(frame.seq)
+                continue
+            try:
+                self._encode(frame, viewers)
+            except Exception as exc:  # noqa: BLE001 (a frame lost, never the thread)
+                log.warning("video: frame %d not sent: %s", frame.seq, exc)
+                self._skip(frame.seq)
+
+    def _skip(self, seq: int) -> None:
+        if len(self.skipped_seqs) < 100_000:
+            self.skipped_seqs.add(seq)
+
+    def _encode(self, frame: Any, viewers: list[_Viewer]) -> None:
+        enc = self.encoder
+        enc.bitrate_bps = self.control.bitrate_bps
+        enc.output_size_px = self.control.output_size_px()
+        with self._lock:
+            want = [v for v in viewers if v.key_wanted or v.track.wants_key]
+            for v in want:
+                v.key_wanted = False
+        if want:
+            enc.request_key_frame()
+        t0 = time.thread_time()
+        out = enc.encode(frame)
+        self.encode_cpu_s += time.thread_time() - t0
+        for ef in out:
+            self.frames_encoded += 1
+            self._sent_times.append((time.perf_counter(), len(ef.data)))
+            for v in viewers:
+                v.track.put(ef)
+
+    # -- figures -----------------------------------------------------------------------------
+    def figures(self) -> dict[str, Any]:
+        """The sender's figures now (module docstring)."""
+        now = time.perf_counter()
+        recent = [(t, n) for t, n in list(self._sent_times) if t > now - 2.0]
+        lat = [x for v in list(self.viewers.values()) for t, x in list(v.latencies)
+               if t > now - 5.0]
+        w, h = self.encoder.output_size_px
+        return {
+            "viewers": len(self.viewers),
+            "fps": len(recent) / 2.0,
+            "bitrate_bps": 8.0 * sum(n for _, n in recent) / 2.0,
+            "target_bitrate_bps": float(self.control.bitrate_bps),
+            "size_px": [w // self.eyes, h], "eyes": self.eyes,
+            "latency_ms": None if not lat else {
+                "p50": 1e3 * float(np.percentile(lat, 50)),
+                "p99": 1e3 * float(np.percentile(lat, 99))},
+            "camera_age_s": None if self.t_last_frame_s is None
+            else now - self.t_last_frame_s,
+            "frames_encoded": self.frames_encoded, "key_frames": self.encoder.key_frames,
+            "encode_cpu_ms": 1e3 * self.encode_cpu_s / max(1, self.frames_encoded),
+            "rate_changes": self.control.changes,
+        }

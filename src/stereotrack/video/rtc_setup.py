@@ -1,0 +1,113 @@
+"""aiortc's particulars, in one place: what the video's WebRTC needs of aiortc (the ``video``
+extra) beyond its public API, each checked where it is used.
+
+* **Offline**: aiortc adds a public STUN server unless ``iceServers`` is given as an empty
+  list (:func:`rtc_configuration`); aioice leaves 127.0.0.1 out of its host candidates, so on
+  a loopback-only machine (the demo, the tests) it gathers none: :func:`allow_loopback` adds it
+  (process-wide, idempotent; the other addresses are kept).
+* **RTCP seen by the sender** (:func:`observe_rtcp`): every RTCP packet that reaches an
+  ``RTCRtpSender`` is handed to a callback first (receiver reports, NACK, PLI/FIR, REMB): a
+  pre-encoded track gets no key frame from aiortc on a picture loss indication (aiortc only
+  flags its own encoder), so the video sender honours PLI/FIR itself.
+* **RTP timestamps**: aiortc sends ``rtp = origin + pts (mod 2**32)`` with a random ``origin``
+  per sender (``RtpTimeline``); the browser reports the RTP timestamps it presents, so the cell
+  needs ``origin`` (:func:`sender_rtp_timestamp`: the last frame's RTP timestamp, read from the
+  sender); aiortc's receiver hands its frames ``pts = rtp - rtp_first``
+  (:func:`receiver_rtp_origin`: ``rtp_first``). Both read a private attribute: None when
+  aiortc changes (the latency is then taken from the pixel stamp alone, and a warning says so).
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from stereotrack.errors import StereotrackError
+
+__all__ = ["VideoUnavailableError", "allow_loopback", "h264_preferences", "observe_rtcp",
+           "receiver_rtp_origin", "rtc_configuration", "sender_rtp_timestamp"]
+
+log = logging.getLogger(__name__)
+
+_patched = False
+
+
+class VideoUnavailableError(StereotrackError):
+    """The ``video`` extra (PyAV, aiortc, OpenCV) is not installed."""
+
+
+def aiortc_module() -> Any:
+    try:
+        import aiortc
+    except ImportError as exc:
+        from stereotrack.extra_install import install_command
+
+        raise VideoUnavailableError(
+            f"live video needs the extra 'video' ({exc}): install it with "
+            f"{install_command('video')}") from None
+    return aiortc
+
+
+def rtc_configuration() -> Any:
+    """No STUN or TURN server (offline, and the cell's link emulator stands for the network)."""
+    return aiortc_module().RTCConfiguration(iceServers=[])
+
+
+def allow_loopback() -> None:
+    """127.0.0.1 among aioice's host candidates (module docstring)."""
+    global _patched
+    if _patched:
+        return
+    aiortc_module()
+    import aioice.ice
+
+    original = aioice.ice.get_host_addresses
+
+    def with_loopback(use_ipv4: bool, use_ipv6: bool) -> list[str]:
+        addresses = list(original(use_ipv4, use_ipv6))
+        if use_ipv4 and "127.0.0.1" not in addresses:
+            addresses.append("127.0.0.1")
+        return addresses
+
+    aioice.ice.get_host_addresses = with_loopback
+    _patched = True
+
+
+def h264_preferences(transceiver: Any) -> None:
+    """The transceiver sends H.264 only (packetization mode 1, as aiortc packs it) and its
+    retransmissions: a pre-encoded H.264 track cannot be sent as anything else."""
+    from aiortc import RTCRtpSender
+
+    caps = RTCRtpSender.getCapabilities("video").codecs
+    h264 = [c for c in caps if c.mimeType.lower() == "video/h264"
+            and c.parameters.get("packetization-mode") == "1"]
+    rtx = [c for c in caps if c.mimeType.lower() == "video/rtx"]
+    transceiver.setCodecPreferences(h264 + rtx)
+
+
+def observe_rtcp(sender: Any, callback: Any) -> None:
+    """``callback(packet)`` for each RTCP packet the sender gets, before aiortc handles it (a
+    callback's error is logged, never raised into aiortc)."""
+    original = sender._handle_rtcp_packet
+
+    async def handle(packet: Any) -> None:
+        try:
+            callback(packet)
+        except Exception as exc:  # noqa: BLE001 (a figure lost, never the RTCP path)
+            log.warning("video: RTCP observer: %s", exc)
+        await original(packet)
+
+    sender._handle_rtcp_packet = handle
+
+
+def sender_rtp_timestamp(sender: Any) -> int | None:
+    """The RTP timestamp of the last frame the sender sent (None: none yet, or unreadable)."""
+    ts = getattr(sender, "_RTCRtpSender__rtp_timestamp", None)
+    return int(ts) if isinstance(ts, int) and ts else None
+
+
+def receiver_rtp_origin(receiver: Any) -> int | None:
+    """The RTP timestamp aiortc's receiver counts its frames' pts from (None: none yet)."""
+    mapper = getattr(receiver, "_RTCRtpReceiver__timestamp_mapper", None)
+    origin = getattr(mapper, "_origin", None)
+    return int(origin) if isinstance(origin, int) else None
