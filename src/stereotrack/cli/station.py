@@ -50,6 +50,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     d.add_argument("--seed", type=int, default=0, help="the scripted operator's and link's seed")
     d.add_argument("--no-local", action="store_true",
                    help="skip the local run of the same motion")
+    d.add_argument("--rate-mbit-s", type=float, default=None, metavar="R",
+                   help="the link's bandwidth, each way, Mbit/s (default: unlimited): the "
+                   "video, the set-points and the status share it")
+    d.add_argument("--video", default=None, metavar="SOURCE",
+                   help="live video (H.264 over WebRTC through the link emulator) from SOURCE: "
+                   "synthetic (a stamped test pattern), simulated, a device, a GStreamer "
+                   "pipeline, module:factory; received at the station, figures in 'video' "
+                   "(default: none, the JPEG image)")
+    d.add_argument("--video-size", default="640x480", metavar="WxH",
+                   help="one eye's size (default 640x480)")
     d.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_station)
 
@@ -72,11 +82,16 @@ def _station(args: argparse.Namespace) -> int:
     if args.keys is not None:
         raise InvalidInputError("--keys", "no keys with --demo (it makes throw-away ones; "
                                 "--insecure for none)", str(args.keys))
+    rate = args.rate_mbit_s
+    if rate is not None and not (math.isfinite(rate) and 0.01 <= rate <= 10_000):
+        raise InvalidInputError("--rate-mbit-s", "0.01..10000 Mbit/s", f"{rate}")
     cell = load_cell_file(args.cell)
     report = run_demo(cell, DemoOptions(
         delay_ms=args.delay_ms, jitter_ms=args.jitter_ms, loss=args.loss,
         cut=None if args.cut_s is None else tuple(args.cut_s), duration_s=args.duration_s,
-        seed=args.seed, local=not args.no_local, secure=not args.insecure))
+        seed=args.seed, local=not args.no_local, secure=not args.insecure,
+        rate_kbit=None if rate is None else rate * 1e3, video=args.video,
+        video_size=_size(args.video_size)))
     d = report.to_dict()
     if args.json:
         print(json.dumps(d, indent=2, allow_nan=True))
@@ -84,6 +99,18 @@ def _station(args: argparse.Namespace) -> int:
         print(_text(d))
     ok = d["dead_man"]["all_within_bound"] and d["setpoints"]["applied"] > 0
     return 0 if ok else 1
+
+
+def _size(text: str) -> tuple[int, int]:
+    import re
+
+    from stereotrack.errors import InvalidInputError
+
+    m = re.fullmatch(r"(\d{2,5})x(\d{2,5})", text.strip())
+    if m is None or int(m.group(1)) % 2 or int(m.group(2)) % 2 or int(m.group(1)) < 128:
+        raise InvalidInputError("--video-size", "WxH, even, W >= 128, e.g. 1280x720",
+                                repr(text))
+    return int(m.group(1)), int(m.group(2))
 
 
 def _connect(args: argparse.Namespace) -> int:
@@ -116,6 +143,7 @@ def _text(d: dict) -> str:
         f"{link['delay_ms']:.0f} ms one way, +-{link['jitter_ms']:.0f} ms, loss "
         f"{link['loss']:.1%}, cut {link['cut_s']}, {link['duration_s']:.0f} s",
         "command latency: " + _p50_p99(lat, 1, "no set-point applied"),
+        _video_line(d) if "video" in d else
         f"image: {d['image_fps']:.1f} fps, age " + _p50_p99(age, 0, "no image received"),
         f"dead-man: {dm['stops']} stops" + ("" if not dm["stops"] else
         f", worst {dm['worst_distance_m'] * 1e3:.1f} mm against "
@@ -125,6 +153,16 @@ def _text(d: dict) -> str:
         "dropped: " + ", ".join(f"{k} {dr[k]}" for k in ("malformed", "foreign", "stale",
                                                          "out_of_sequence")),
     ])
+
+
+def _video_line(d: dict) -> str:
+    v = d["video"]
+    rec = "" if v["recovery_s"] is None else f", recovery after the cut {v['recovery_s']:.2f} s"
+    size = "no frame" if v["size_px"] is None else f"{v['size_px'][0]}x{v['size_px'][1]}"
+    rate = "?" if v["bitrate_mbit_s"] is None else f"{v['bitrate_mbit_s']:.2f}"
+    return (f"video: {v['fps']:.1f} fps, {size} x {v['eyes']} eyes, {rate} Mbit/s, latency "
+            + _p50_p99(v["latency_ms"] or {}, 0, "none measured")
+            + f", {v['lost_frames']} of {v['frames'] + v['lost_frames']} frames lost{rec}")
 
 
 def _p50_p99(p: dict, decimals: int, none: str) -> str:

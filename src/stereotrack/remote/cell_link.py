@@ -3,10 +3,13 @@
 publishes, each in a thread of its own (never in the control loop):
 
 * the status and the state (both robots' joints, the target) at ``status_hz`` (10 Hz);
-* the follower camera's image (JPEG), its rate, size and quality adaptive to the link
+* with ``video`` (a :class:`~stereotrack.video.rtc_sender.VideoSender`), the live video: its
+  signalling on the link (:class:`~stereotrack.remote.cell_video.CellVideo`), its figures in
+  the status; the JPEG image is then not sent;
+* without (no ``--video``, or the ``video`` extra missing), the follower camera's image (JPEG,
+  a fallback of a few frames a second), its rate, size and quality adaptive to the link
   (:mod:`stereotrack.remote.image_rate`), rendered from the follower's measured joints and the
-  leader's (:class:`stereotrack.view.camera_image.CameraImageRenderer`: the cell has no camera
-  driver yet; a real camera's frames would go through the same publisher).
+  leader's (:class:`stereotrack.view.camera_image.CameraImageRenderer`).
 
 The control loop only hands over its state through :meth:`CellLink.snapshot` (a callable
 returning :class:`CellSnapshot`), read by these threads.
@@ -29,6 +32,7 @@ from stereotrack.remote.codec import (
     ImageFrame,
     ImageSettings,
     LinkQuality,
+    VideoStatus,
     encode,
 )
 from stereotrack.remote.image_rate import AdaptiveImageRate
@@ -69,11 +73,12 @@ class CellLink:
         remote: the remote operator input (fed by the set-point subscriber).
         recorder: the leader's :class:`~stereotrack.remote.applied.AppliedRecorder`.
         snapshot: the control loop's newest state.
-        image: publish the camera image.
+        image: publish the camera image (JPEG; not with ``video``).
+        video: the live video's sender (started and closed with the link), or None.
     """
 
     def __init__(self, session: Any, cell: Any, remote: Any, recorder: Any, snapshot: Any, *,
-                 status_hz: float = 10.0, image: bool = True,
+                 status_hz: float = 10.0, image: bool = True, video: Any = None,
                  clock: Any = time.perf_counter) -> None:
         self.session = session
         self.cell = cell
@@ -95,9 +100,17 @@ class CellLink:
         self._leader = cell.leader_robot()
         self._leader_image = cell.leader_robot()  # own Pinocchio data per thread
         self._point = np.array(cell.target_point_m, dtype=float)
-        self._image_enabled = image
+        self._image_enabled = image and video is None
+        self.video = video
+        self.video_signal: Any = None
+        if video is not None:
+            from stereotrack.remote.cell_video import CellVideo
+
+            self.video_signal = CellVideo(session, self.keys, cell.name, video, clock=clock)
 
     def start(self) -> CellLink:
+        if self.video is not None:
+            self.video.start()
         loops = [self._status_loop] + ([self._image_loop] if self._image_enabled else [])
         for loop in loops:
             th = threading.Thread(target=loop, name=f"cell-link-{loop.__name__}", daemon=True)
@@ -109,6 +122,9 @@ class CellLink:
         self._stop.set()
         for th in self._threads:
             th.join(timeout=3.0)
+        if self.video is not None:
+            self.video_signal.close()
+            self.video.close()
         for p in (self._sub, *self._pub.values()):
             try:
                 p.undeclare()
@@ -139,7 +155,17 @@ class CellLink:
             LinkQuality(est.transit_min_s, est.offset_s, est.one_way_delay_s,
                         self.remote.newest_age_ms(now), self.remote.loss_fraction(),
                         dict(self.remote.dropped)),
-            ImageSettings(lvl.fps, lvl.width_px, lvl.height_px, lvl.quality))
+            ImageSettings(lvl.fps, lvl.width_px, lvl.height_px, lvl.quality),
+            self._video_status())
+
+    def _video_status(self) -> VideoStatus | None:
+        if self.video is None:
+            return None
+        f = self.video.figures()
+        return VideoStatus(f["viewers"], f["fps"], f["bitrate_bps"], tuple(f["size_px"]),
+                           f["eyes"], f["latency_ms"], f["camera_age_s"],
+                           f["target_bitrate_bps"], f["frames_encoded"], f["key_frames"],
+                           f["encode_cpu_ms"])
 
     def _status_loop(self) -> None:
         t_next = self.clock()

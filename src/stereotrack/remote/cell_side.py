@@ -50,13 +50,19 @@ class RemoteCellRecord:
 
 
 def attach_remote(cell: Any, sessions: Any, session: Any, remote: RemoteOperatorInput, *,
-                  image: bool = True) -> tuple[AppliedRecorder, CellLink]:
-    """The leader's planner wrapped (:class:`AppliedRecorder`) and the link (not started)."""
+                  image: bool = True, video: Any = None) -> tuple[AppliedRecorder, CellLink]:
+    """The leader's planner wrapped (:class:`AppliedRecorder`) and the link (not started);
+    ``video``: a :class:`~stereotrack.remote.cell_video.VideoSpec` (None: the JPEG image)."""
     remote.attach(sessions.drive)
     recorder = AppliedRecorder(sessions.drive, remote)
     sessions.leader.planner = recorder
-    link = CellLink(session, cell, remote, recorder, lambda: snapshot_of(sessions),
-                    image=image)
+    snapshot = lambda: snapshot_of(sessions)  # noqa: E731
+    sender = None
+    if video is not None:
+        from stereotrack.remote.cell_video import open_video_sender
+
+        sender = open_video_sender(video, cell, lambda: snapshot().q_follower_rad)
+    link = CellLink(session, cell, remote, recorder, snapshot, image=image, video=sender)
     return recorder, link
 
 
@@ -71,7 +77,8 @@ def _watch(session: Any, security: Any) -> PeerWatch:
 def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None = None,
                          stop: threading.Event | None = None, ready: Any = None,
                          image: bool = True, rt_priority: int | None = None,
-                         security: Any = None, brake: Any = None) -> RemoteCellRecord:
+                         security: Any = None, brake: Any = None,
+                         video: Any = None) -> RemoteCellRecord:
     """The simulated cell listening on ``endpoint`` (module docstring); ``ready()`` is called
     once it listens and runs; ``rt_priority``: its control loop's SCHED_FIFO priority;
     ``brake``: :meth:`~stereotrack.remote.sim_cell.SimulatedCell.run_paced`'s (what the brake
@@ -89,7 +96,8 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
     session = open_session(listen=(endpoint,), security=security)
     try:
         watch = _watch(session, security)
-        recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image)
+        recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image,
+                                       video=video)
         with link:
             if ready is not None:
                 ready()
@@ -118,7 +126,10 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
          "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
          "peers": dict(watch.counts), "secure": security is not None,
-         "stop_outcome": outcome})
+         "stop_outcome": outcome, "video": None if link.video is None else {
+             **link.video.figures(), "skipped_seqs": sorted(link.video.skipped_seqs),
+             "source_skipped": link.video.source_skipped,
+             "offers": link.video_signal.offers, "refused": link.video_signal.refused}})
 
 
 def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,

@@ -24,7 +24,7 @@ from stereotrack.errors import StereotrackError
 from stereotrack.remote.schemas import SCHEMAS
 
 __all__ = ["CellState", "CellStatus", "ImageFrame", "LinkQuality", "MessageDroppedError",
-           "SetPoint", "StationView", "decode", "encode"]
+           "SetPoint", "StationView", "VideoStatus", "decode", "encode"]
 
 DROP_KINDS = ("malformed", "foreign", "stale", "out_of_sequence")
 _JPEG_SOI = b"\xff\xd8"
@@ -79,6 +79,26 @@ class ImageSettings:
 
 
 @dataclass(frozen=True)
+class VideoStatus:
+    """The live video's sender (:meth:`stereotrack.video.rtc_sender.VideoSender.figures`)."""
+
+    viewers: int
+    fps: float
+    bitrate_bps: float
+    size_px: tuple[int, int]
+    """One eye's, as sent."""
+    eyes: int
+    latency_ms: dict[str, float] | None
+    """Glass to glass (p50, p99) of what the viewers presented over 5 s."""
+    camera_age_s: float | None
+    """Since the camera's last frame (None: none yet)."""
+    target_bitrate_bps: float = 0.0
+    frames_encoded: int = 0
+    key_frames: int = 0
+    encode_cpu_ms: float = 0.0
+
+
+@dataclass(frozen=True)
 class CellStatus:
     cell: str
     seq: int
@@ -93,6 +113,7 @@ class CellStatus:
     stops: int
     link: LinkQuality = field(default_factory=LinkQuality)
     image: ImageSettings = field(default_factory=ImageSettings)
+    video: VideoStatus | None = None
 
 
 @dataclass(frozen=True)
@@ -197,9 +218,14 @@ def decode(kind: str, payload: bytes, cell: str) -> SetPoint | CellStatus | Cell
                            "link": StationView(**_known(StationView, doc["link"]))})
     if kind == "status":
         link = doc["link"]
+        video = doc.get("video")
+        if video is not None:
+            video = VideoStatus(**{**_known(VideoStatus, video),
+                                   "size_px": tuple(video["size_px"])})
         return CellStatus(**{**_known(CellStatus, doc), "faults": tuple(doc["faults"]),
                              "link": LinkQuality(**_known(LinkQuality, link)),
-                             "image": ImageSettings(**_known(ImageSettings, doc["image"]))})
+                             "image": ImageSettings(**_known(ImageSettings, doc["image"])),
+                             "video": video})
     if kind == "state":
         p = doc["p_target_world_m"]
         return CellState(**{**_known(CellState, doc),

@@ -85,6 +85,11 @@ class DemoOptions:
     reliable_stream: bool = False
     """A measurement's, with ``secure``: Zenoh's reliable QUIC stream (``?rel=1``, lost packets
     retransmitted, in order) instead of its unreliable QUIC datagrams."""
+    video: str | None = None
+    """The live video's source (``--video``; None: the JPEG image): its media through the
+    link emulator too, received at the station (:mod:`stereotrack.remote.demo_video`)."""
+    video_size: tuple[int, int] = (640, 480)
+    """One eye's size (``--video-size``)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and 2.0 <= self.duration_s <= 3600.0):
@@ -119,6 +124,7 @@ class DemoReport:
         return {
             "link": {"delay_ms": o.delay_ms, "jitter_ms": o.jitter_ms, "loss": o.loss,
                      "cut_s": None if o.cut is None else list(o.cut),
+                     "rate_mbit_s": None if o.rate_kbit is None else o.rate_kbit / 1e3,
                      "duration_s": o.duration_s},
             "command_latency_ms": self.command_latency_ms,
             "image_fps": self.image_fps,
@@ -150,7 +156,7 @@ def _favour(nice: int = DEMO_NICE) -> None:
 
 
 def _cell_main(cell: Any, endpoint: str, ready: Any, stop: Any, out: Any, image: bool,
-               brake: Any, security: Any = None) -> None:
+               brake: Any, security: Any = None, video: Any = None) -> None:
     """The simulated cell's process."""
     from stereotrack.remote.cell_side import serve_simulated_cell
 
@@ -161,7 +167,8 @@ def _cell_main(cell: Any, endpoint: str, ready: Any, stop: Any, out: Any, image:
     sys.setswitchinterval(0.001)  # the control loop waits less for the GIL
     try:
         rec = serve_simulated_cell(cell, endpoint, stop=stop, ready=ready.set, image=image,
-                                   rt_priority=CELL_RT_PRIORITY, brake=brake, security=security)
+                                   rt_priority=CELL_RT_PRIORITY, brake=brake, security=security,
+                                   video=video)
         out.put(("ok", rec))
     except Exception as exc:  # noqa: BLE001 (reported to the parent, which raises)
         out.put(("error", f"{type(exc).__name__}: {exc}"))
@@ -239,8 +246,13 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
     proto = "udp" if cell_keys is None else "quic"
     rel = "?rel=1" if cell_keys is not None and options.reliable_stream else ""
     endpoint = f"{proto}/127.0.0.1:{port}{rel}"
+    video = None
+    if options.video is not None:
+        from stereotrack.remote.cell_video import VideoSpec
+
+        video = VideoSpec(options.video, tuple(options.video_size), loopback=True)
     proc = ctx.Process(target=_cell_main, args=(cell, endpoint, ready, stop, out, options.image,
-                                                brake, cell_keys),
+                                                brake, cell_keys, video),
                        name="stereotrack-simulated-cell", daemon=True)
     start_worker(proc)  # Ctrl-C reaches the demo only, which stops the cell (stereotrack.stopping)
     try:
@@ -258,10 +270,15 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                           rt_priority=CELL_RT_PRIORITY) as relay:
             session = open_session(connect=(f"{proto}/127.0.0.1:{relay.address[1]}{rel}",),
                                    security=station_keys)
+            media = viewer = None
+            if video is not None:
+                from stereotrack.remote.media_relay import MediaRelay
+
+                media = MediaRelay(options.link(), share=relay, rt_priority=CELL_RT_PRIORITY)
             try:
                 station = Station(session, cell.name, lambda t: ((0.0, 0.0, 0.0), False),
                                   clock_offset_s=options.station_clock_offset_s,
-                                  rt_priority=CELL_RT_PRIORITY)
+                                  rt_priority=CELL_RT_PRIORITY, sdp_filter=media)
                 with station:
                     t_wait = time.perf_counter()
                     # up both ways: the cell's status here, and the cell has had a set-point of
@@ -275,15 +292,28 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                                 is None else "the cell has no set-point from the station")
                         time.sleep(0.05)
                     log.info("demo: the link is up after %.1f s", time.perf_counter() - t_wait)
+                    if video is not None:
+                        from stereotrack.remote.demo_video import start_viewer
+
+                        viewer = start_viewer(station, video.eyes)
                     relay.arm()
+                    if media is not None:
+                        media.arm(relay.t0_s)
+                    t_motion = time.perf_counter()
                     station.t_start_s = station.now()
                     station.command = command
                     seq0 = station._seq
                     _inject(session, station, options.bad_messages)
                     interrupted = threading.Event()
+                    reported: list[Any] = []
                     with on_stop(interrupted.set):  # Ctrl-C: the cell brakes, no figures
-                        interrupted.wait(options.duration_s)
+                        while (not interrupted.wait(0.5)
+                               and time.perf_counter() - t_motion < options.duration_s):
+                            st = station.status
+                            if st is not None and st.video is not None:
+                                reported.append(st.video.latency_ms)
                     t_end = station.now()
+                    t_motion_end = time.perf_counter()
                     if interrupted.is_set():
                         brake.set()
                     stop.set()
@@ -299,6 +329,10 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                 station_dropped = dict(station.dropped)
                 station_latency = list(station.latencies_ms)
             finally:
+                if viewer is not None:
+                    viewer.close()
+                if media is not None:
+                    media.close()
                 session.close()
             counters = relay.counters
     finally:
@@ -313,6 +347,18 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
              else {"max": math.nan, "rms": math.nan})
     dm = worst(rec.stops)
     dropped = {k: rec.dropped[k] + station_dropped[k] for k in DROP_KINDS}
+    cell_video = rec.extra.get("video")
+    video_block = {}
+    if viewer is not None:
+        from stereotrack.remote.demo_video import video_figures
+
+        cut_return = None
+        if options.cut is not None:  # the emulator's clock (monotonic) onto perf_counter
+            cut_return = (relay.t0_s + sum(options.cut) + time.perf_counter()
+                          - time.monotonic())
+        video_block = {"video": {**video_figures(viewer, t_motion, t_motion_end, cell_video,
+                                                 cut_return, reported),
+                                 "media_relay": media.counters()}}
     return DemoReport(
         options, _percentiles(latency), len(images) / options.duration_s, _percentiles(ages),
         {**dm, "each": [s.to_dict() for s in rec.stops]},
@@ -324,7 +370,8 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
          "cell": {"cycles": rec.cycles, "late_cycles": rec.late_cycles,
                   "images_sent": rec.images_sent, "faults": list(rec.faults),
                   **{k: v for k, v in rec.extra.items()
-                     if k not in ("transitions", "stop_outcome")}},
+                     if k not in ("transitions", "stop_outcome", "video")}},
          "relay": {"received": counters.received, "delivered": counters.delivered,
                    "lost": counters.lost, "cut": counters.cut, "held": counters.held,
-                   "duplicated": counters.duplicated}})
+                   "duplicated": counters.duplicated},
+         **video_block})

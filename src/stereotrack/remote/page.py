@@ -8,6 +8,8 @@ the Host and Origin checks of :mod:`stereotrack.remote.page_guard` (``url`` has 
                         robots' link origins and the target (world, m) for the 3D view
     GET  /image.jpg     the newest camera frame (204 before any)
     POST /input         the operator's input from the page: {"v_world_m_s": [3], "enabled": b}
+    GET  /station_video.js, POST /video/offer, POST /video/presented: the live video
+                        (:mod:`stereotrack.remote.page_video`)
 
 The page draws the camera image, the cell in 3D (the robots as lines through their link
 origins, seen from a view the operator can turn), the figures, and the alert prominently (a red
@@ -31,6 +33,7 @@ import numpy as np
 
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.remote.page_guard import PageGuard
+from stereotrack.remote.page_video import MAX_VIDEO_POST, VIDEO_POSTS, video_post, video_script
 
 __all__ = ["StationPage"]
 
@@ -85,6 +88,7 @@ class StationPage:
         self.page_input = page_input
         self.poses = _Poses(cell)
         self.html = resources.files("stereotrack.remote").joinpath("station.html").read_bytes()
+        self.video_js = video_script()
         page = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -117,6 +121,8 @@ class StationPage:
                 elif path == "/figures.json":
                     body = json.dumps(page.figures(), allow_nan=False, default=float).encode()
                     self._send(200, body, "application/json")
+                elif path == "/station_video.js":
+                    self._send(200, page.video_js, "text/javascript; charset=utf-8")
                 elif path == "/image.jpg":
                     jpeg = page.station.jpeg
                     if jpeg is None:
@@ -129,7 +135,15 @@ class StationPage:
             def do_POST(self) -> None:  # noqa: N802
                 if not self._allowed():
                     return
-                if self.path.split("?")[0] != "/input":
+                path = self.path.split("?")[0]
+                if path in VIDEO_POSTS:
+                    n = int(self.headers.get("Content-Length") or 0)
+                    if not 0 < n <= MAX_VIDEO_POST:
+                        self._send(400, b"bad length", "text/plain")
+                        return
+                    self._send(*video_post(page.station, path, self.rfile.read(n)))
+                    return
+                if path != "/input":
                     self._send(404, b"not found", "text/plain")
                     return
                 n = int(self.headers.get("Content-Length") or 0)

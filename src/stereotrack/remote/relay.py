@@ -105,11 +105,15 @@ class LinkEmulator:
         listen: where the station's peer connects (port 0: any free port; see ``address``).
         armed: the windows count from the start (else from :meth:`arm`).
         rt_priority: the relay's threads run SCHED_FIFO at this where permitted.
+        rate_shared_with: another emulator whose rate limit this one shares (one link, one
+            queue per direction: the demo's media and its Zenoh link, each with its own
+            target).
     """
 
     def __init__(self, target: tuple[str, int], settings: LinkSettings | None = None,
                  listen: tuple[str, int] = ("127.0.0.1", 0), armed: bool = True,
-                 rt_priority: int | None = None) -> None:
+                 rt_priority: int | None = None,
+                 rate_shared_with: LinkEmulator | None = None) -> None:
         self.rt_priority = rt_priority
         self.target = (str(target[0]), int(target[1]))
         self.settings = settings or LinkSettings()
@@ -123,7 +127,8 @@ class LinkEmulator:
         self._queue: list[tuple[float, int, str, bytes, socket.socket, tuple[str, int]]] = []
         self._order = itertools.count()
         self._last_delivery = {"up": 0.0, "down": 0.0}
-        self._busy_until = {"up": 0.0, "down": 0.0}
+        self._busy_until = ({"up": 0.0, "down": 0.0} if rate_shared_with is None
+                            else rate_shared_with._busy_until)
         self._burst = {"up": False, "down": False}
         self._cv = threading.Condition()
         self._stop = threading.Event()

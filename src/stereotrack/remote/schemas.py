@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["IMAGE_HEADER", "SCHEMAS", "SETPOINT", "STATE", "STATUS"]
+__all__ = ["IMAGE_HEADER", "SCHEMAS", "SETPOINT", "STATE", "STATUS", "VIDEO_ANSWER",
+           "VIDEO_OFFER", "VIDEO_PRESENTED"]
 
 _NUM: dict[str, Any] = {"type": "number"}
 _OPT_NUM: dict[str, Any] = {"type": ["number", "null"]}
@@ -92,6 +93,27 @@ STATUS = _message("status", {
                        "height_px": _COUNT, "quality": _COUNT},
         "required": ["fps", "width_px", "height_px", "quality"],
     },
+    "video": {
+        "type": ["object", "null"],
+        "description": "the live video's sender (null: no video)",
+        "properties": {
+            "viewers": _COUNT, "fps": {"type": "number", "minimum": 0},
+            "bitrate_bps": {"type": "number", "minimum": 0},
+            "target_bitrate_bps": {"type": "number", "minimum": 0},
+            "size_px": {"type": "array", "items": _COUNT, "minItems": 2, "maxItems": 2,
+                        "description": "one eye's (width, height) as sent"},
+            "eyes": {"type": "integer", "minimum": 1, "maximum": 2},
+            "latency_ms": {"type": ["object", "null"], "description": "glass to glass, "
+                           "the viewers' presented frames over 5 s",
+                           "properties": {"p50": _NUM, "p99": _NUM},
+                           "required": ["p50", "p99"]},
+            "camera_age_s": {**_OPT_NUM, "description": "since the camera's last frame"},
+            "frames_encoded": _COUNT, "key_frames": _COUNT,
+            "encode_cpu_ms": {"type": "number", "minimum": 0},
+        },
+        "required": ["viewers", "fps", "bitrate_bps", "size_px", "eyes", "latency_ms",
+                     "camera_age_s"],
+    },
 }, ["mode", "stop_reason", "pointing_error_deg", "clamps", "faults", "applied_seq",
     "t_applied_s", "stops", "link", "image"])
 
@@ -108,6 +130,33 @@ IMAGE_HEADER = _message("image", {
     "encoding": {"const": "jpeg"},
 }, ["t_capture_s", "width_px", "height_px", "encoding"])
 
+_VID = {"type": "string", "pattern": "^[A-Za-z0-9_-]{1,64}$",
+        "description": "the viewer's id (the station's, per viewer)"}
+_SDP = {"type": "string", "maxLength": 65536}
+
+VIDEO_OFFER = _message("video_offer", {
+    "vid": _VID, "attempt": {"type": "integer", "minimum": 1},
+    "sdp": {**_SDP, "minLength": 1}, "type": {"const": "offer"},
+}, ["vid", "attempt", "sdp", "type"])
+
+VIDEO_ANSWER = _message("video_answer", {
+    "vid": _VID, "attempt": {"type": "integer", "minimum": 1},
+    "sdp": {"type": ["string", "null"], "maxLength": 65536},
+    "type": {"enum": ["answer", None]},
+    "error": {"type": ["string", "null"], "description": "why the offer was refused"},
+}, ["vid", "attempt", "sdp", "type", "error"])
+
+VIDEO_PRESENTED = _message("video_presented", {
+    "vid": _VID,
+    "frames": {"type": "array", "maxItems": 512, "description": "(RTP timestamp, when "
+               "presented on the cell's clock, s) of each frame the viewer presented",
+               "items": {"type": "array", "minItems": 2, "maxItems": 2,
+                         "prefixItems": [{"type": "integer", "minimum": 0,
+                                          "maximum": 4294967295}, _NUM]}},
+}, ["vid", "frames"])
+
 SCHEMAS: dict[str, dict[str, Any]] = {"setpoint": SETPOINT, "status": STATUS, "state": STATE,
-                                      "image": IMAGE_HEADER}
+                                      "image": IMAGE_HEADER, "video_offer": VIDEO_OFFER,
+                                      "video_answer": VIDEO_ANSWER,
+                                      "video_presented": VIDEO_PRESENTED}
 """Each kind's schema, by kind."""

@@ -66,11 +66,12 @@ class Station:
         rate_hz: set-points per second.
         clock_offset_s: added to the station's clock (a test of a station clock that is off).
         rt_priority: the sending thread runs SCHED_FIFO at this where permitted.
+        sdp_filter: the video's offers and answers rewritten (the demo's media relay).
     """
 
     def __init__(self, session: Any, cell_name: str, command: Any, *, rate_hz: float = 50.0,
                  clock_offset_s: float = 0.0, keep: int = 100_000,
-                 rt_priority: int | None = None) -> None:
+                 rt_priority: int | None = None, sdp_filter: Any = None) -> None:
         self.rt_priority = rt_priority
         self.session = session
         self.cell_name = cell_name
@@ -101,6 +102,11 @@ class Station:
         self._image_losses: deque[tuple[float, int]] = deque(maxlen=1000)
         self._view_cached = StationView()
         self._latency_seq = 0
+        from stereotrack.remote.station_video import StationVideo
+
+        self.video = StationVideo(session, self.keys, cell_name, self._offset, clock=self.now,
+                                  sdp_filter=sdp_filter)
+        """The video's signalling (:mod:`stereotrack.remote.station_video`)."""
         self._pub = best_effort_publisher(session, self.keys.setpoint)
         self._subs = [session.declare_subscriber(key, lambda s, k=kind: self.receive(
             k, s.payload.to_bytes())) for kind, key in (("status", self.keys.status),
@@ -123,6 +129,7 @@ class Station:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+        self.video.close()
         for x in (self._pub, *self._subs):
             try:
                 x.undeclare()
@@ -259,7 +266,24 @@ class Station:
         settled = self.t_enabled_s is None or now - self.t_enabled_s > 2 * d + 0.3
         if st.mode == "stopped" and enabled and settled:
             return f"the leader is held: {st.stop_reason or 'stopped'}"
+        age = None if st.video is None else st.video.camera_age_s
+        if age is not None and age > _SILENT_S:
+            return f"the camera has sent no picture for {age:.1f} s (the follower points on)"
         return None
+
+    def video_figures(self) -> dict[str, Any] | None:
+        """The video as the cell reports it (None: no video), ``stale`` when the cell's
+        news or the camera's pictures stopped."""
+        with self._lock:
+            st, t_st = self.status, self.t_status_s
+        if st is None or st.video is None or t_st is None:
+            return None
+        v = st.video
+        age = v.camera_age_s
+        return {"fps": v.fps, "latency_ms": v.latency_ms, "size_px": list(v.size_px),
+                "eyes": v.eyes, "bitrate_mbit_s": v.bitrate_bps / 1e6, "viewers": v.viewers,
+                "camera_age_s": age,
+                "stale": self.now() - t_st > _SILENT_S or (age is not None and age > _SILENT_S)}
 
     def figures(self) -> dict[str, Any]:
         """The live figures (for the page and the log)."""
@@ -286,6 +310,7 @@ class Station:
             "image_size": None if st is None else [st.image.width_px, st.image.height_px],
             "dropped_at_cell": None if st is None else st.link.dropped,
             "dropped_at_station": dict(self.dropped),
+            "video": self.video_figures(),
             "command": {"v_world_m_s": list(self.last_command[0]),
                         "enabled": self.last_command[1]},
         }

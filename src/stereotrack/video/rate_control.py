@@ -133,11 +133,11 @@ class VideoRateControl:
         if congested:
             self._t_clean_since = None
             if t - self._t_changed >= self.hold_s:
-                if target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1:
-                    if self.min_fps * self.fps_divisor * 2 <= self.fps:
-                        self.fps_divisor *= 2
-                        self._t_changed = t
-                        self.changes += 1
+                floor = target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1
+                if floor and self.min_fps * self.fps_divisor * 2 <= self.fps:
+                    self.fps_divisor *= 2
+                    self._t_changed = t
+                    self.changes += 1
                 target = target * self.decrease
         elif clean:
             if self._t_clean_since is None:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import logging
 import threading
 import time
@@ -86,10 +87,8 @@ class _Viewer:
             self.plis += 1
             self.key_wanted = True
         elif isinstance(packet, RtcpPsfbPacket) and packet.fmt == 15:
-            try:
+            with contextlib.suppress(ValueError):
                 self.remb_bps = float(unpack_remb_fci(packet.fci)[0])
-            except ValueError:
-                pass
         elif isinstance(packet, RtcpRtpfbPacket) and packet.fmt == 1:
             self.nacks += 1
 
@@ -120,6 +119,10 @@ class VideoSender:
         self.source_skipped = 0
         self.skipped_seqs: set[int] = set()
         self.encode_cpu_s = 0.0
+        self.capture_cpu_s = 0.0
+        """The capture thread's CPU time (reading the source, encoding)."""
+        self.loop_cpu_s = 0.0
+        """The asyncio thread's CPU time (aiortc: packing, SRTP, RTCP, ICE)."""
         self.t_last_frame_s: float | None = None
         self._sent_times: deque[tuple[float, int]] = deque(maxlen=1000)
         self._lock = threading.Lock()
@@ -233,6 +236,7 @@ class VideoSender:
                 log.warning("video: rate control step failed: %s", exc)
 
     async def _control_step(self) -> None:
+        self.loop_cpu_s = time.thread_time()
         now = time.perf_counter()
         worst: dict[str, Any] = {"loss": None, "rtt": None, "lat": None, "remb": None,
                                  "t_report": None}
@@ -272,6 +276,7 @@ class VideoSender:
             if last_seq is not None and frame.seq > last_seq + 1:
                 self.source_skipped += frame.seq - last_seq - 1
             last_seq = frame.seq
+            self.capture_cpu_s = time.thread_time()
             viewers = list(self.viewers.values())
             if not viewers or self.frames_in % self.control.fps_divisor:
                 self._skip(frame.seq)
@@ -326,5 +331,8 @@ class VideoSender:
             else now - self.t_last_frame_s,
             "frames_encoded": self.frames_encoded, "key_frames": self.encoder.key_frames,
             "encode_cpu_ms": 1e3 * self.encode_cpu_s / max(1, self.frames_encoded),
+            "cpu_ms_per_frame": {
+                "capture_and_encode": 1e3 * self.capture_cpu_s / max(1, self.frames_in),
+                "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},
             "rate_changes": self.control.changes,
         }

@@ -70,6 +70,8 @@ class RtcViewer:
         self.on_presented = on_presented
         self.report_s = float(report_s)
         self.arrivals: deque[Arrival] = deque(maxlen=keep)
+        self.bytes_received: deque[tuple[float, int]] = deque(maxlen=keep)
+        """(time, RTP bytes received so far), sampled every ``report_s``."""
         self.state = "new"
         self.error: str | None = None
         self._pending: list[tuple[int, float]] = []
@@ -121,12 +123,12 @@ class RtcViewer:
         await pc.setRemoteDescription(RTCSessionDescription(sdp=sdp, type=kind))
         track = await got_track
         receiver = next(t.receiver for t in pc.getTransceivers() if t.receiver.track is track)
-        reporter = asyncio.ensure_future(self._report_loop())
+        reporter = asyncio.ensure_future(self._report_loop(receiver))
         try:
             while not self._done.is_set():
                 try:
                     frame = await asyncio.wait_for(track.recv(), timeout=0.5)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     continue
                 t = time.perf_counter()
                 origin = receiver_rtp_origin(receiver)
@@ -141,9 +143,12 @@ class RtcViewer:
         finally:
             reporter.cancel()
 
-    async def _report_loop(self) -> None:
+    async def _report_loop(self, receiver: Any) -> None:
         while True:
             await asyncio.sleep(self.report_s)
+            for st in (await receiver.getStats()).values():
+                if getattr(st, "type", "") == "inbound-rtp":
+                    self.bytes_received.append((time.perf_counter(), int(st.bytesReceived)))
             batch, self._pending = self._pending, []
             if batch and self.on_presented is not None:
                 try:
