@@ -127,9 +127,8 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
          "peers": dict(watch.counts), "secure": security is not None,
          "stop_outcome": outcome, "video": None if link.video is None else {
-             **link.video.figures(), "skipped_seqs": sorted(link.video.skipped_seqs),
-             "source_skipped": link.video.source_skipped,
-             "offers": link.video_signal.offers, "refused": link.video_signal.refused}})
+             **link.video.figures(), "offers": link.video_signal.offers,
+             "refused": link.video_signal.refused}})
 
 
 def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,

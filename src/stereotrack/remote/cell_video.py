@@ -20,7 +20,7 @@ from stereotrack.remote.codec import MessageDroppedError
 from stereotrack.remote.keys import LinkKeys
 from stereotrack.remote.video_codec import VideoAnswer, decode_video, encode_video
 
-__all__ = ["CellVideo", "VideoSpec", "open_video_sender"]
+__all__ = ["CellVideo", "VideoSpec", "open_in_process", "open_video_sender"]
 
 log = logging.getLogger(__name__)
 
@@ -59,13 +59,24 @@ def _open_source(spec: VideoSpec, cell: Any, joints: Any) -> Any:
     return SyntheticSource(spec.size_px, spec.eyes, spec.fps)
 
 
-def open_video_sender(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:
-    """The :class:`~stereotrack.video.rtc_sender.VideoSender` of ``spec`` (not started);
-    ``joints()``: the follower's measured joints (the simulated camera draws from them)."""
+def open_in_process(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:
+    """The :class:`~stereotrack.video.rtc_sender.VideoSender` of ``spec`` in this process (not
+    started); ``joints()``: the follower's measured joints (the simulated camera's)."""
     from stereotrack.video.rtc_sender import VideoSender
 
     return VideoSender(_open_source(spec, cell, joints), start_bps=spec.start_bps,
                        max_bps=spec.max_bps, loopback=spec.loopback)
+
+
+def open_video_sender(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:
+    """The video sender of ``spec`` in a process of its own
+    (:class:`~stereotrack.video.sender_process.VideoSenderProcess`: off the control loop's
+    process), not started."""
+    from stereotrack.video.rtc_setup import aiortc_module
+    from stereotrack.video.sender_process import VideoSenderProcess
+
+    aiortc_module()  # the extra's absence said here, not in the child
+    return VideoSenderProcess(spec, cell, joints)
 
 
 class CellVideo:

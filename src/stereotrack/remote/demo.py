@@ -331,7 +331,9 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
             finally:
                 if viewer is not None:
                     viewer.close()
+                media_counters = None
                 if media is not None:
+                    media_counters = media.counters()
                     media.close()
                 session.close()
             counters = relay.counters
@@ -358,7 +360,7 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                           - time.monotonic())
         video_block = {"video": {**video_figures(viewer, t_motion, t_motion_end, cell_video,
                                                  cut_return, reported),
-                                 "media_relay": media.counters()}}
+                                 "media_relay": media_counters}}
     return DemoReport(
         options, _percentiles(latency), len(images) / options.duration_s, _percentiles(ages),
         {**dm, "each": [s.to_dict() for s in rec.stops]},

@@ -78,9 +78,14 @@ class StationVideo:
             self._answers[(msg.vid, msg.attempt)] = msg
             self._cv.notify_all()
 
-    def offer(self, sdp: str, sdp_type: str = "offer", *, vid: str | None = None,
-              attempts: int = 3, attempt_s: float = 4.0) -> tuple[str, str, str]:
-        """The cell's answer ``(sdp, type, vid)`` to this offer, or :class:`VideoSignalError`."""
+    attempts = 4
+    attempt_s = 3.0
+
+    def offer(self, sdp: str, sdp_type: str = "offer", *, vid: str | None = None
+              ) -> tuple[str, str, str]:
+        """The cell's answer ``(sdp, type, vid)`` to this offer, or :class:`VideoSignalError`
+        (``attempts`` tries, ``attempt_s`` apart)."""
+        attempts, attempt_s = self.attempts, self.attempt_s
         if sdp_type != "offer" or not isinstance(sdp, str) or not sdp:
             raise VideoSignalError(f"expected an SDP offer, got type {sdp_type!r}")
         vid = vid or secrets.token_hex(8)

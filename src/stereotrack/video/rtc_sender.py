@@ -114,6 +114,7 @@ class VideoSender:
                                    self.control.bitrate_bps, keyint_s=keyint_s)
         self.max_viewers = int(max_viewers)
         self.viewers: dict[str, _Viewer] = {}
+        self._every_viewer: list[_Viewer] = []
         self.frames_in = 0
         self.frames_encoded = 0
         self.source_skipped = 0
@@ -125,6 +126,8 @@ class VideoSender:
         """The asyncio thread's CPU time (aiortc: packing, SRTP, RTCP, ICE)."""
         self.t_last_frame_s: float | None = None
         self._sent_times: deque[tuple[float, int]] = deque(maxlen=1000)
+        self.key_gap_s = 0.5
+        self._t_key_s = -1e9
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._loop = asyncio.new_event_loop()
@@ -156,6 +159,10 @@ class VideoSender:
         for v in list(self.viewers.values()):
             await v.pc.close()
         self.viewers.clear()
+        me = asyncio.current_task()
+        for task in asyncio.all_tasks():
+            if task is not me:
+                task.cancel()
 
     def __enter__(self) -> VideoSender:
         return self.start()
@@ -205,6 +212,7 @@ class VideoSender:
                 await pc.close()
 
         self.viewers[vid] = viewer
+        self._every_viewer.append(viewer)
         return pc.localDescription.sdp, pc.localDescription.type
 
     def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
@@ -275,6 +283,8 @@ class VideoSender:
             self.frames_in += 1
             if last_seq is not None and frame.seq > last_seq + 1:
                 self.source_skipped += frame.seq - last_seq - 1
+                for seq in range(last_seq + 1, min(frame.seq, last_seq + 1000)):
+                    self._skip(seq)
             last_seq = frame.seq
             self.capture_cpu_s = time.thread_time()
             viewers = list(self.viewers.values())
@@ -295,12 +305,20 @@ class VideoSender:
         enc = self.encoder
         enc.bitrate_bps = self.control.bitrate_bps
         enc.output_size_px = self.control.output_size_px()
+        now = time.perf_counter()
         with self._lock:
             want = [v for v in viewers if v.key_wanted or v.track.wants_key]
             for v in want:
                 v.key_wanted = False
-        if want:
+        # a PLI storm (a receiver asks on every damaged frame) costs a key frame per RTT at most
+        if want and (now - self._t_key_s > self.key_gap_s
+                     or any(v.track.frames_sent == 0 for v in want)):
             enc.request_key_frame()
+            self._t_key_s = now
+        elif want:
+            with self._lock:
+                for v in want:
+                    v.key_wanted = True
         t0 = time.thread_time()
         out = enc.encode(frame)
         self.encode_cpu_s += time.thread_time() - t0
@@ -335,4 +353,13 @@ class VideoSender:
                 "capture_and_encode": 1e3 * self.capture_cpu_s / max(1, self.frames_in),
                 "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},
             "rate_changes": self.control.changes,
+            "viewer_drops": sum(v.track.frames_dropped for v in self._every_viewer),
+            "plis": sum(v.plis for v in self._every_viewer),
+            "nacks": sum(v.nacks for v in self._every_viewer),
         }
+
+    def figures_full(self) -> dict[str, Any]:
+        """:meth:`figures` and the frames skipped (by number: the frame-rate control's, and
+        before any viewer) and the camera's own gaps (a count)."""
+        return {**self.figures(), "skipped_seqs": sorted(self.skipped_seqs),
+                "source_skipped": self.source_skipped}

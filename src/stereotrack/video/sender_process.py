@@ -1,0 +1,227 @@
+"""The video sender in a process of its own: the camera, the encoder and WebRTC off the cell's
+control process (its GIL, its CPU share: the RSI loop's reply latency must not suffer from
+the video), behind the same interface as :class:`~stereotrack.video.rtc_sender.VideoSender`
+(``start``, ``close``, ``answer`` -> a future, ``presented``, ``figures``).
+
+    cell process: VideoSenderProcess --socket pair--> child: open_source(spec) -> VideoSender
+
+The child is a new interpreter (``subprocess``, not ``multiprocessing``: the cell may itself
+be a daemonic worker, which may have no children of its own); the spec and the cell file go
+to it pickled, as the first message on the socket pair.
+
+``open_source(joints=...)``: the follower's joints (the simulated camera draws from them) are
+read in the cell process at the source's rate and sent to the child. The child ends when the
+pipe closes (its parent gone) or on :meth:`close`; its figures come every 0.5 s.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import itertools
+import logging
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+from multiprocessing.connection import Connection
+from typing import Any
+
+__all__ = ["VideoSenderProcess"]
+
+log = logging.getLogger(__name__)
+
+
+def child_main(fd: int) -> None:
+    """The child's entry (``python -c``): its end of the socket pair is ``fd``."""
+    conn = Connection(fd)
+    spec, cell, with_joints = conn.recv()
+    _child(conn, spec, cell, with_joints)
+
+
+def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
+    from stereotrack.remote.cell_video import open_in_process
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s video %(name)s: %(message)s")
+    lock = threading.Lock()
+    latest: dict[str, Any] = {"q": None}
+
+    def send(msg: tuple) -> None:
+        with lock:
+            conn.send(msg)
+
+    try:
+        sender = open_in_process(spec, cell, (lambda: latest["q"]) if with_joints else None)
+    except Exception as exc:  # noqa: BLE001 (said to the parent, which raises it)
+        send(("failed", f"{type(exc).__name__}: {exc}"))
+        return
+    sender.start()
+    send(("started", None))
+    t_fig = 0.0
+    try:
+        while True:
+            if time.perf_counter() - t_fig > 0.5:
+                send(("figures", sender.figures_full()))
+                t_fig = time.perf_counter()
+            if not conn.poll(0.1):
+                continue
+            msg = conn.recv()
+            if msg[0] == "close":
+                break
+            if msg[0] == "joints":
+                latest["q"] = msg[1]
+            elif msg[0] == "presented":
+                sender.presented(msg[1], msg[2])
+            elif msg[0] == "answer":
+                req = msg[1]
+                fut = sender.answer(*msg[2:])
+                fut.add_done_callback(lambda f, r=req: send(
+                    ("answer", r, None, f.result()) if f.exception() is None
+                    else ("answer", r, f"{type(f.exception()).__name__}: {f.exception()}",
+                          None)))
+    except (EOFError, OSError):
+        pass
+    finally:
+        sender.close()
+        try:
+            send(("figures", sender.figures_full()))
+            send(("closed", None))
+        except (OSError, ValueError):
+            pass
+
+
+class VideoSenderProcess:
+    """Module docstring. Args: spec: the :class:`~stereotrack.remote.cell_video.VideoSpec`;
+    cell: the cell file; joints: ``() -> q`` (None: the source needs none)."""
+
+    def __init__(self, spec: Any, cell: Any = None, joints: Any = None,
+                 start_timeout_s: float = 60.0) -> None:
+        self.spec = spec
+        self.cell = cell
+        self.joints = joints
+        self.start_timeout_s = float(start_timeout_s)
+        self._figures: dict[str, Any] = {}
+        self._futures: dict[int, concurrent.futures.Future] = {}
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self._started = threading.Event()
+        self._failed: str | None = None
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._conn: Any = None
+        self._proc: Any = None
+
+    def start(self) -> VideoSenderProcess:
+        from stereotrack.errors import StereotrackError
+
+        mine, theirs = socket.socketpair()
+        fd = theirs.fileno()
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from stereotrack.video.sender_process import "
+             f"child_main; child_main({fd})"], pass_fds=(fd,), env={**os.environ},
+            stdin=subprocess.DEVNULL)
+        theirs.close()
+        self._conn = Connection(mine.detach())
+        self._send((self.spec, self.cell, self.joints is not None))
+        loops = [self._reader] + ([self._joints_loop] if self.joints is not None else [])
+        for loop in loops:
+            th = threading.Thread(target=loop, name=f"video-{loop.__name__}", daemon=True)
+            th.start()
+            self._threads.append(th)
+        if not self._started.wait(self.start_timeout_s) or self._failed is not None:
+            self.close()
+            raise StereotrackError(f"the video did not start: {self._failed or 'no answer'}")
+        return self
+
+    def _send(self, msg: tuple) -> None:
+        with self._lock:
+            self._conn.send(msg)
+
+    def _reader(self) -> None:
+        while True:
+            try:
+                msg = self._conn.recv()
+            except (EOFError, OSError):
+                break
+            kind = msg[0]
+            if kind == "figures":
+                self._figures = msg[1]
+            elif kind == "answer":
+                fut = self._futures.pop(msg[1], None)
+                if fut is not None:
+                    if msg[2] is None:
+                        fut.set_result(tuple(msg[3]))
+                    else:
+                        fut.set_exception(ValueError(msg[2]))
+            elif kind == "started":
+                self._started.set()
+            elif kind == "failed":
+                self._failed = msg[1]
+                self._started.set()
+            elif kind == "closed":
+                break
+        for fut in list(self._futures.values()):
+            if not fut.done():
+                fut.set_exception(ValueError("the video process ended"))
+
+    def _joints_loop(self) -> None:
+        period = 1.0 / float(getattr(self.spec, "fps", 30.0))
+        while not self._stop.wait(period):
+            try:
+                q = self.joints()
+                if q is not None:
+                    self._send(("joints", tuple(float(v) for v in q)))
+            except (OSError, ValueError) as exc:
+                log.debug("video: joints not sent: %s", exc)
+                return
+
+    def answer(self, vid: str, sdp: str, sdp_type: str = "offer") -> concurrent.futures.Future:
+        fut: concurrent.futures.Future = concurrent.futures.Future()
+        req = next(self._ids)
+        self._futures[req] = fut
+        try:
+            self._send(("answer", req, vid, sdp, sdp_type))
+        except (OSError, ValueError) as exc:
+            self._futures.pop(req, None)
+            fut.set_exception(ValueError(f"the video process is gone: {exc}"))
+        return fut
+
+    def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
+        try:
+            self._send(("presented", vid, list(frames)))
+        except (OSError, ValueError) as exc:
+            log.debug("video: presented frames not passed on: %s", exc)
+
+    def figures(self) -> dict[str, Any]:
+        """The child's newest figures (VideoSender.figures, plus its skipped frames)."""
+        f = self._figures
+        if not f:
+            w, h = self.spec.size_px
+            return {"viewers": 0, "fps": 0.0, "bitrate_bps": 0.0, "target_bitrate_bps": 0.0,
+                    "size_px": [w, h], "eyes": self.spec.eyes, "latency_ms": None,
+                    "camera_age_s": None, "frames_encoded": 0, "key_frames": 0,
+                    "encode_cpu_ms": 0.0}
+        return f
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._proc is None:
+            return
+        with contextlib.suppress(OSError, ValueError):
+            self._send(("close",))
+        try:
+            self._proc.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self._proc.terminate()
+            self._proc.wait(timeout=5.0)
+        for th in self._threads:
+            th.join(timeout=3.0)
+        self._conn.close()
+
+    def __enter__(self) -> VideoSenderProcess:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
