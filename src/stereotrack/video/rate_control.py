@@ -5,14 +5,19 @@ receiver's estimate, where it sends one; the frames the viewer presented and the
 Every ``update`` (twice a second), with the worst viewer's figures:
 
 * **congested** when the queueing delay (the round trip, or the glass-to-glass latency, over
-  its minimum seen) exceeds ``queue_s``, or the loss fraction exceeds ``loss_high`` (a lossy
+  its minimum seen) exceeds ``queue_s`` in two updates running (one is a stall of the
+  machine's, not a queue), or the loss fraction exceeds ``loss_high`` (a lossy
   link's random loss, a few per cent, is no congestion: retransmission covers it): the bitrate
   times ``decrease`` (0.7), at most once per ``hold_s``;
 * **clean** (queueing under ``queue_s / 3``, loss under ``loss_low``) for ``clean_s``: the
   bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB;
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
   reports come back, a key frame (the viewer lost the picture);
-* the picture size follows the bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
+* **redundancy**: once the loss exceeds ``loss_redundant`` (1 %), every packet is sent twice
+  (:func:`~stereotrack.video.rtc_setup.duplicate_rtp`), the encoder then at half the bitrate
+  (the bitrate here is the link's); it stays on (the loss it hides is the link's still), off
+  only when congested at the lowest bitrate on the smallest rung, before the frame rate;
+* the picture size follows the encoder's bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
   rung of ``scales`` down when ``bpp < bpp_low``, one up when the rung above would have
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
   smallest rung and still congested, and restored once clean.
@@ -47,12 +52,15 @@ class VideoFeedback:
 @dataclass(frozen=True)
 class RateDecision:
     bitrate_bps: float
+    """The encoder's."""
     scale: float
     """The picture's size relative to the source's (both sides)."""
     fps_divisor: int
     """Send every n-th frame."""
     key_frame: bool
     """The viewers need one now (reports back after a silence)."""
+    redundancy: int = 1
+    """Copies of each packet."""
 
 
 class VideoRateControl:
@@ -65,8 +73,8 @@ class VideoRateControl:
                  queue_s: float = 0.12, loss_high: float = 0.12, loss_low: float = 0.06,
                  decrease: float = 0.7, increase: float = 1.15, hold_s: float = 1.5,
                  clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
-                 bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08
-                 ) -> None:
+                 bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08,
+                 loss_redundant: float | None = 0.01) -> None:
         self.size_px = (int(size_px[0]), int(size_px[1]))
         self.fps = float(fps)
         self.min_bps, self.max_bps = float(min_bps), float(max_bps)
@@ -79,12 +87,16 @@ class VideoRateControl:
         self.hold_s, self.clean_s, self.silent_s = hold_s, clean_s, silent_s
         self.bpp_low, self.bpp_high = bpp_low, bpp_high
         self.min_fps, self.min_change = min_fps, min_change
+        self.loss_redundant = loss_redundant
+        self.redundancy = 1
+        """Copies of each packet sent (1, or 2 on a lossy link)."""
         self.rtt_min_s = math.inf
         self.latency_min_s = math.inf
         self.changes = 0
         self._t_changed = -math.inf
         self._t_clean_since: float | None = None
         self._silent = False
+        self._queued_before = False
         for rung in range(len(scales)):  # start on the rung the start bitrate affords
             self.rung = rung
             if self._bpp(rung) >= self.bpp_low:
@@ -93,7 +105,12 @@ class VideoRateControl:
     def _bpp(self, rung: int) -> float:
         w, h = self.size_px
         s = self.scales[rung]
-        return self.bitrate_bps / (w * h * s * s * self.fps / self.fps_divisor)
+        return self.encoder_bps / (w * h * s * s * self.fps / self.fps_divisor)
+
+    @property
+    def encoder_bps(self) -> float:
+        """The encoder's bitrate: the link's over the redundancy."""
+        return self.bitrate_bps / self.redundancy
 
     def output_size_px(self) -> tuple[int, int]:
         """The encoder's size on the current rung (even)."""
@@ -102,8 +119,8 @@ class VideoRateControl:
         return max(16, int(w * s) // 4 * 4), max(16, int(h * s) // 4 * 4)
 
     def decision(self, key_frame: bool = False) -> RateDecision:
-        return RateDecision(self.bitrate_bps, self.scales[self.rung], self.fps_divisor,
-                            key_frame)
+        return RateDecision(self.encoder_bps, self.scales[self.rung], self.fps_divisor,
+                            key_frame, self.redundancy)
 
     def queueing_s(self, fb: VideoFeedback) -> float | None:
         """The delay over its minimum seen (round trip, or latency), None: no figure."""
@@ -127,14 +144,25 @@ class VideoRateControl:
         self._silent = False
         q = self.queueing_s(fb)
         loss = fb.loss or 0.0
-        congested = loss > self.loss_high or (q is not None and q > self.queue_s)
+        if (self.redundancy == 1 and self.loss_redundant is not None
+                and loss > self.loss_redundant):
+            self.redundancy = 2
+            self.changes += 1
+            self._resize()
+        queued = q is not None and q > self.queue_s
+        congested = loss > self.loss_high or (queued and self._queued_before)
+        self._queued_before = queued
         clean = loss < self.loss_low and (q is None or q < self.queue_s / 3)
         target = self.bitrate_bps
         if congested:
             self._t_clean_since = None
             if t - self._t_changed >= self.hold_s:
                 floor = target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1
-                if floor and self.min_fps * self.fps_divisor * 2 <= self.fps:
+                if floor and self.redundancy > 1:
+                    self.redundancy = 1
+                    self._t_changed = t
+                    self.changes += 1
+                elif floor and self.min_fps * self.fps_divisor * 2 <= self.fps:
                     self.fps_divisor *= 2
                     self._t_changed = t
                     self.changes += 1

@@ -39,6 +39,7 @@ from stereotrack.video.rate_control import VideoFeedback, VideoRateControl
 from stereotrack.video.rtc_setup import (
     aiortc_module,
     allow_loopback,
+    duplicate_rtp,
     h264_preferences,
     observe_rtcp,
     rtc_configuration,
@@ -200,6 +201,7 @@ class VideoSender:
             track.sender = viewer.sender = sender
             observe_rtcp(sender, viewer.on_rtcp)
             await pc.setLocalDescription(await pc.createAnswer())
+            duplicate_rtp(sender.transport, lambda: self.control.redundancy > 1)
         except Exception:
             await pc.close()
             raise
@@ -303,7 +305,7 @@ class VideoSender:
 
     def _encode(self, frame: Any, viewers: list[_Viewer]) -> None:
         enc = self.encoder
-        enc.bitrate_bps = self.control.bitrate_bps
+        enc.bitrate_bps = self.control.encoder_bps
         enc.output_size_px = self.control.output_size_px()
         now = time.perf_counter()
         with self._lock:
@@ -353,6 +355,7 @@ class VideoSender:
                 "capture_and_encode": 1e3 * self.capture_cpu_s / max(1, self.frames_in),
                 "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},
             "rate_changes": self.control.changes,
+            "redundancy": self.control.redundancy,
             "viewer_drops": sum(v.track.frames_dropped for v in self._every_viewer),
             "plis": sum(v.plis for v in self._every_viewer),
             "nacks": sum(v.nacks for v in self._every_viewer),

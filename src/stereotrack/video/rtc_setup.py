@@ -9,6 +9,10 @@ extra) beyond its public API, each checked where it is used.
   ``RTCRtpSender`` is handed to a callback first (receiver reports, NACK, PLI/FIR, REMB): a
   pre-encoded track gets no key frame from aiortc on a picture loss indication (aiortc only
   flags its own encoder), so the video sender honours PLI/FIR itself.
+* **Redundancy** (:func:`duplicate_rtp`): each SRTP packet sent twice, 4 ms apart, on a lossy
+  link (the receiver's SRTP replay protection drops the copy when both arrive): a packet is
+  then lost only when both are (3 % loss: 0.09 %), so a frame seldom waits a round trip for a
+  retransmission (NACK): what keeps the latency's tail near the one-way delay.
 * **RTP timestamps**: aiortc sends ``rtp = origin + pts (mod 2**32)`` with a random ``origin``
   per sender (``RtpTimeline``); the browser reports the RTP timestamps it presents, so the cell
   needs ``origin`` (:func:`sender_rtp_timestamp`: the last frame's RTP timestamp, read from the
@@ -24,7 +28,8 @@ from typing import Any
 
 from stereotrack.errors import StereotrackError
 
-__all__ = ["VideoUnavailableError", "allow_loopback", "h264_preferences", "observe_rtcp",
+__all__ = ["VideoUnavailableError", "allow_loopback", "duplicate_rtp", "h264_preferences",
+           "observe_rtcp",
            "receiver_rtp_origin", "rtc_configuration", "sender_rtp_timestamp"]
 
 log = logging.getLogger(__name__)
@@ -98,6 +103,28 @@ def observe_rtcp(sender: Any, callback: Any) -> None:
         await original(packet)
 
     sender._handle_rtcp_packet = handle
+
+
+def duplicate_rtp(dtls_transport: Any, enabled: Any, gap_s: float = 0.004) -> None:
+    """SRTP packets (not RTCP, not DTLS) sent over ``dtls_transport`` go twice, the copy
+    ``gap_s`` later, while ``enabled()``."""
+    import asyncio
+
+    ice = dtls_transport.transport
+    original = ice._send
+
+    def again(data: bytes) -> None:
+        task = asyncio.ensure_future(original(data))
+        task.add_done_callback(lambda t: t.cancelled() or t.exception())
+
+    async def send(data: bytes) -> None:
+        await original(data)
+        # RTP version 2, payload type outside RTCP's 192..223 (RFC 5761)
+        if (enabled() and len(data) > 12 and data[0] >> 6 == 2
+                and not 192 <= data[1] <= 223):
+            asyncio.get_running_loop().call_later(gap_s, again, data)
+
+    ice._send = send
 
 
 def sender_rtp_timestamp(sender: Any) -> int | None:

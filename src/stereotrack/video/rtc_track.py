@@ -24,7 +24,7 @@ __all__ = ["make_track"]
 log = logging.getLogger(__name__)
 
 
-def make_track(loop: asyncio.AbstractEventLoop, backlog: int = 4) -> Any:
+def make_track(loop: asyncio.AbstractEventLoop, backlog: int = 8) -> Any:
     """A :class:`PreEncodedTrack` (a subclass of aiortc's MediaStreamTrack, made here so that
     importing this module needs no aiortc)."""
     aiortc = aiortc_module()

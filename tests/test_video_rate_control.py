@@ -1,0 +1,58 @@
+"""The video's rate control: the bitrate down on a queue or heavy loss, up when clean, never
+over a REMB; the size down as the bitrate falls (the frame rate last); a lossy link's random
+loss is no congestion but turns on redundancy; a silence changes nothing and asks for a key
+frame when the reports come back."""
+
+from __future__ import annotations
+
+from stereotrack.video.rate_control import VideoFeedback, VideoRateControl
+
+SIZE = (2560, 720)
+
+
+def _run(ctl, t0, t1, **fb):
+    d = None
+    t = t0
+    while t < t1:
+        d = ctl.update(VideoFeedback(t, t_report_s=t, **fb))
+        t += 0.5
+    return d, t
+
+
+def test_a_queue_lowers_the_bitrate_then_the_size_and_a_clean_link_raises_them():
+    ctl = VideoRateControl(SIZE, 30.0, start_bps=4e6, max_bps=6e6, loss_redundant=None)
+    _run(ctl, 0.0, 3.0, loss=0.0, rtt_s=0.30)  # the round trip's minimum
+    assert ctl.rung == 0
+    d, t = _run(ctl, 3.0, 12.0, loss=0.0, rtt_s=0.60)  # 300 ms of queue
+    assert d.bitrate_bps < 1.5e6 and d.scale < 1.0 and d.fps_divisor == 1
+    low = d.bitrate_bps
+    d, t = _run(ctl, t, t + 40.0, loss=0.0, rtt_s=0.30)
+    assert d.bitrate_bps > 2 * low and d.bitrate_bps <= 6e6
+
+
+def test_one_stall_is_no_congestion_and_random_loss_turns_on_redundancy():
+    ctl = VideoRateControl(SIZE, 30.0, start_bps=4e6)
+    _run(ctl, 0.0, 3.0, loss=0.0, latency_s=0.2)
+    ctl.update(VideoFeedback(3.0, loss=0.0, latency_s=0.6, t_report_s=3.0))  # a stall
+    d, _ = _run(ctl, 3.5, 6.0, loss=0.0, latency_s=0.2)
+    assert d.bitrate_bps == 4e6
+    d, _ = _run(ctl, 6.0, 12.0, loss=0.03, latency_s=0.2)  # 3 % random loss
+    assert d.redundancy == 2 and d.bitrate_bps == ctl.bitrate_bps / 2 >= 2e6
+
+
+def test_heavy_loss_and_remb_cap_the_bitrate_and_the_frame_rate_goes_last():
+    ctl = VideoRateControl(SIZE, 30.0, start_bps=4e6, loss_redundant=None)
+    d, t = _run(ctl, 0.0, 5.0, loss=0.0, remb_bps=1e6)
+    assert d.bitrate_bps <= 1e6
+    d, t = _run(ctl, t, t + 60.0, loss=0.4)
+    assert d.bitrate_bps == ctl.min_bps and d.scale == ctl.scales[-1] and d.fps_divisor >= 2
+
+
+def test_a_silence_changes_nothing_and_asks_for_a_key_frame_after():
+    ctl = VideoRateControl(SIZE, 30.0, start_bps=4e6)
+    _run(ctl, 0.0, 3.0, loss=0.0, rtt_s=0.3)
+    before = ctl.bitrate_bps
+    for t in (3.0, 3.5, 4.0, 4.5, 5.0):  # no report since 1.5 s
+        d = ctl.update(VideoFeedback(t, loss=0.5, rtt_s=2.0, t_report_s=1.5))
+        assert not d.key_frame and ctl.bitrate_bps == before
+    assert ctl.update(VideoFeedback(5.5, loss=0.0, rtt_s=0.3, t_report_s=5.5)).key_frame
