@@ -206,3 +206,28 @@ def test_a_camera_that_stops_is_said():
                                            0.01, 0, (), None, None, 0, video=video)))
     assert "camera has sent no picture for 3.5 s" in st.alert()
     assert st.video_figures()["stale"] is True
+
+
+def test_the_access_control_lets_the_signalling_through_in_its_direction_only():
+    """The offer and the presented frames are the station's to publish, the answer the
+    cell's (link_security's rules, by key expression)."""
+    import zenoh
+
+    from stereotrack.remote.keys import link_keys
+    from stereotrack.remote.link_security import LinkSecurity
+
+    keys = link_keys(CELL)
+
+    def allowed(role, flow, key):
+        sec = LinkSecurity(role, CELL, None, ("peer",))
+        return any(flow in r["flows"] and "put" in r["messages"]
+                   and zenoh.KeyExpr(r["key_exprs"][0]).includes(zenoh.KeyExpr(key))
+                   for r in sec.access_control()["rules"])
+
+    for key in (keys.video_offer, keys.video_presented):
+        assert allowed("station", "egress", key) and allowed("cell", "ingress", key)
+        assert not allowed("cell", "egress", key) and not allowed("station", "ingress", key)
+    assert allowed("cell", "egress", keys.video_answer)
+    assert allowed("station", "ingress", keys.video_answer)
+    assert not allowed("station", "egress", keys.video_answer)
+    assert not allowed("cell", "ingress", keys.video_answer)

@@ -8,7 +8,9 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   its minimum seen) exceeds ``queue_s`` in two updates running (one is a stall of the
   machine's, not a queue), or the loss fraction exceeds ``loss_high`` (a lossy
   link's random loss, a few per cent, is no congestion: retransmission covers it): the bitrate
-  times ``decrease`` (0.7), at most once per ``hold_s``;
+  times ``decrease`` (0.7), at most once per ``hold_s``; for a delay alone not below
+  ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
+  a full queue, takes the bitrate lower);
 * **clean** (queueing under ``queue_s / 3``, loss under ``loss_low``) for ``clean_s``: the
   bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB;
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
@@ -74,7 +76,7 @@ class VideoRateControl:
                  decrease: float = 0.7, increase: float = 1.15, hold_s: float = 1.5,
                  clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
                  bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08,
-                 loss_redundant: float | None = 0.01) -> None:
+                 loss_redundant: float | None = 0.01, delay_floor_bps: float = 1e6) -> None:
         self.size_px = (int(size_px[0]), int(size_px[1]))
         self.fps = float(fps)
         self.min_bps, self.max_bps = float(min_bps), float(max_bps)
@@ -88,6 +90,7 @@ class VideoRateControl:
         self.bpp_low, self.bpp_high = bpp_low, bpp_high
         self.min_fps, self.min_change = min_fps, min_change
         self.loss_redundant = loss_redundant
+        self.delay_floor_bps = float(delay_floor_bps)
         self.redundancy = 1
         """Copies of each packet sent (1, or 2 on a lossy link)."""
         self.rtt_min_s = math.inf
@@ -166,7 +169,9 @@ class VideoRateControl:
                     self.fps_divisor *= 2
                     self._t_changed = t
                     self.changes += 1
-                target = target * self.decrease
+                lowest = self.min_bps if loss > self.loss_high else max(
+                    self.min_bps, min(self.delay_floor_bps, target))
+                target = max(target * self.decrease, lowest)
         elif clean:
             if self._t_clean_since is None:
                 self._t_clean_since = t

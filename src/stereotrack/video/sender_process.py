@@ -9,6 +9,9 @@ The child is a new interpreter (``subprocess``, not ``multiprocessing``: the cel
 be a daemonic worker, which may have no children of its own); the spec and the cell file go
 to it pickled, as the first message on the socket pair.
 
+The child runs at nice ``VIDEO_NICE`` (5; or its parent's, if that is lower in priority):
+the control loop and the link come before the picture when the CPU is short.
+
 ``open_source(joints=...)``: the follower's joints (the simulated camera draws from them) are
 read in the cell process at the source's rate and sent to the child. The child ends when the
 pipe closes (its parent gone) or on :meth:`close`; its figures come every 0.5 s.
@@ -29,13 +32,17 @@ import time
 from multiprocessing.connection import Connection
 from typing import Any
 
-__all__ = ["VideoSenderProcess"]
+__all__ = ["VIDEO_NICE", "VideoSenderProcess"]
 
 log = logging.getLogger(__name__)
+
+VIDEO_NICE = 5
 
 
 def child_main(fd: int) -> None:
     """The child's entry (``python -c``): its end of the socket pair is ``fd``."""
+    with contextlib.suppress(OSError, AttributeError):  # before any thread: all inherit it
+        os.setpriority(os.PRIO_PROCESS, 0, max(VIDEO_NICE, os.getpriority(os.PRIO_PROCESS, 0)))
     conn = Connection(fd)
     spec, cell, with_joints = conn.recv()
     _child(conn, spec, cell, with_joints)
