@@ -14,7 +14,8 @@ def test_station_help_lists_the_demo_options(capsys):
     assert e.value.code == 0
     out = capsys.readouterr().out
     for opt in ("--demo", "--connect", "--port", "--delay-ms", "--jitter-ms", "--loss", "--cut-s",
-                "--duration-s", "--json", "--keys", "--insecure"):
+                "--duration-s", "--json", "--keys", "--insecure", "--rate-mbit-s", "--video",
+                "--video-size"):
         assert opt in out
     assert "no authentication, no encryption" in " ".join(out.split())
 
@@ -42,6 +43,9 @@ def test_cell_keys_writes_the_ca_the_cell_and_a_station(tmp_path, capsys):
     ["station", "--demo", "--delay-ms", "nan"],
     ["station", "--demo", "--duration-s", "1"],
     ["station", "--demo", "--duration-s", "10", "--cut-s", "9", "5"],
+    ["station", "--demo", "--video", "synthetic", "--video-size", "1281x720"],
+    ["station", "--demo", "--video", "synthetic", "--video-size", "big"],
+    ["station", "--demo", "--rate-mbit-s", "0"],
     ["station", "--connect", "http://x"],
     ["station", "--connect", "udp/127.0.0.1:7447", "--port", "-1"],
     ["station", "--connect", "udp/127.0.0.1:7447", "--duration-s", "0"],
