@@ -12,7 +12,8 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
   a full queue, takes the bitrate lower);
 * **clean** (queueing under ``queue_s / 3``, loss under ``loss_low``) for ``clean_s``: the
-  bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB;
+  bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB (the receiver's
+  delay-based estimate: not below ``delay_floor_bps`` either);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
   reports come back, a key frame (the viewer lost the picture);
 * **redundancy**: once the loss exceeds ``loss_redundant`` (1 %), every packet is sent twice
@@ -96,6 +97,7 @@ class VideoRateControl:
         self.rtt_min_s = math.inf
         self.latency_min_s = math.inf
         self.changes = 0
+        self.last_feedback: VideoFeedback | None = None
         self._t_changed = -math.inf
         self._t_clean_since: float | None = None
         self._silent = False
@@ -185,8 +187,9 @@ class VideoRateControl:
                 self._t_clean_since = t
         else:
             self._t_clean_since = None
-        if fb.remb_bps is not None and fb.remb_bps > 0:
-            target = min(target, fb.remb_bps)
+        if fb.remb_bps is not None and fb.remb_bps > 0:  # delay-based too: not below the floor
+            target = min(target, max(fb.remb_bps, self.delay_floor_bps))
+        self.last_feedback = fb
         target = min(max(target, self.min_bps), self.max_bps)
         if abs(target - self.bitrate_bps) > self.min_change * self.bitrate_bps:
             self.bitrate_bps = target

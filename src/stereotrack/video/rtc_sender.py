@@ -356,6 +356,9 @@ class VideoSender:
                 "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},
             "rate_changes": self.control.changes,
             "redundancy": self.control.redundancy,
+            "feedback": None if self.control.last_feedback is None else {
+                k: getattr(self.control.last_feedback, k)
+                for k in ("loss", "rtt_s", "latency_s", "remb_bps")},
             "viewer_drops": sum(v.track.frames_dropped for v in self._every_viewer),
             "plis": sum(v.plis for v in self._every_viewer),
             "nacks": sum(v.nacks for v in self._every_viewer),
