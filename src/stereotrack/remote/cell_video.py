@@ -30,7 +30,8 @@ class VideoSpec:
     """The cell's video: its source (``synthetic``, ``simulated``, a device, a GStreamer
     pipeline, ``module:factory``: :func:`stereotrack.video.open_source.open_source`), one
     eye's size, the eyes, the rate; the encoder's start and highest bitrate; ``loopback``:
-    127.0.0.1 among the ICE candidates (a demo on one machine)."""
+    127.0.0.1 among the ICE candidates (a demo on one machine); ``nice``: the video
+    process's (:mod:`stereotrack.video.sender_process`)."""
 
     source: str = "synthetic"
     size_px: tuple[int, int] = (640, 480)
@@ -39,6 +40,7 @@ class VideoSpec:
     start_bps: float = 4e6
     max_bps: float = 6e6
     loopback: bool = False
+    nice: int = 5
 
 
 def _open_source(spec: VideoSpec, cell: Any, joints: Any) -> Any:

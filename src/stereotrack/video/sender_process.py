@@ -9,8 +9,9 @@ The child is a new interpreter (``subprocess``, not ``multiprocessing``: the cel
 be a daemonic worker, which may have no children of its own); the spec and the cell file go
 to it pickled, as the first message on the socket pair.
 
-The child runs at nice ``VIDEO_NICE`` (5; or its parent's, if that is lower in priority):
-the control loop and the link come before the picture when the CPU is short.
+The child runs at the spec's ``nice`` (default ``VIDEO_NICE``, 5; never higher in priority
+than its parent): the control loop and the link come before the picture when the CPU is
+short.
 
 ``open_source(joints=...)``: the follower's joints (the simulated camera draws from them) are
 read in the cell process at the source's rate and sent to the child. The child ends when the
@@ -41,10 +42,11 @@ VIDEO_NICE = 5
 
 def child_main(fd: int) -> None:
     """The child's entry (``python -c``): its end of the socket pair is ``fd``."""
-    with contextlib.suppress(OSError, AttributeError):  # before any thread: all inherit it
-        os.setpriority(os.PRIO_PROCESS, 0, max(VIDEO_NICE, os.getpriority(os.PRIO_PROCESS, 0)))
     conn = Connection(fd)
     spec, cell, with_joints = conn.recv()
+    nice = getattr(spec, "nice", VIDEO_NICE)
+    with contextlib.suppress(OSError, AttributeError):  # before any thread: all inherit it
+        os.setpriority(os.PRIO_PROCESS, 0, max(nice, os.getpriority(os.PRIO_PROCESS, 0)))
     _child(conn, spec, cell, with_joints)
 
 
