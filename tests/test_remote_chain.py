@@ -38,8 +38,9 @@ def test_the_chain_through_a_bad_link(secure):
     d = run_demo(load_cell_file(None), opts).to_dict()
     sp = d["setpoints"]
     assert d["secure"] == secure
-    assert d["cell"]["peers"] == ({"admitted": 1, "refused": 0, "unauthenticated": 0} if secure
-                                  else {"admitted": 0, "refused": 0, "unauthenticated": 1})
+    assert d["cell"]["peers"] == (
+        {"admitted": 1, "refused": 0, "unauthenticated": 0, "handshakes_refused": {}} if secure
+        else {"admitted": 0, "refused": 0, "unauthenticated": 1, "handshakes_refused": None})
     # operator input in, leader motion out
     assert sp["applied"] > (30 if secure else 100) and d["cell"]["leader_travel_m"] > 0.2, {
         k: d[k] for k in ("setpoints", "dropped_messages", "cell", "relay", "dead_man")}

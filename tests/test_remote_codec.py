@@ -23,6 +23,7 @@ from stereotrack.remote.codec import (  # noqa: E402
     StationView,
     decode,
     encode,
+    encode_compact,
 )
 from stereotrack.remote.keys import link_keys  # noqa: E402
 from stereotrack.remote.schemas import SCHEMAS  # noqa: E402
@@ -146,3 +147,35 @@ def test_the_documented_schemas_are_those_of_the_code():
         assert json.loads((docs / f"{kind}.schema.json").read_text()) == schema, (
             f"docs/remote/{kind}.schema.json is out of date: regenerate it from "
             "stereotrack.remote.schemas.SCHEMAS")
+
+
+@settings(max_examples=60, deadline=None)
+@given(seq=st.integers(1, 2**40), v=st.tuples(finite, finite, finite), enabled=st.booleans(),
+       t=finite, b=st.one_of(st.none(), finite), age=st.one_of(st.none(), finite))
+def test_compact_setpoint_round_trip_and_size(seq, v, enabled, t, b, age):
+    sp = SetPoint(CELL, seq, t, v, enabled, StationView(b, 5.0, 0.02, age))
+    payload = encode_compact(sp)
+    assert decode("setpoint", payload, CELL) == sp
+    assert len(payload) < 0.5 * len(encode(sp))
+
+
+def _compact():
+    return encode_compact(setpoint()), len(CELL)
+
+
+@pytest.mark.parametrize("damage, kind", [
+    (lambda p, n: p[:-1], "malformed"),                                  # short
+    (lambda p, n: p + b"\x00", "malformed"),                             # long
+    (lambda p, n: p[:3], "malformed"),                                   # header only
+    (lambda p, n: p[:3] + b"\x02" + p[4:], "foreign"),                   # another version
+    (lambda p, n: p[:5] + b"other-lab" + p[5 + n:], "foreign"),          # another cell
+    (lambda p, n: p[:5 + n] + bytes(8) + p[5 + n + 8:], "malformed"),   # seq 0
+    (lambda p, n: p[:5 + n + 16] + struct.pack(">d", math.nan) + p[5 + n + 24:], "malformed"),
+    (lambda p, n: p[:5 + n + 40] + b"\x80" + p[5 + n + 41:], "malformed"),  # unknown flag
+    (lambda p, n: p[:5 + n + 57] + struct.pack(">d", 1.5) + p[5 + n + 65:], "malformed"),  # loss
+])
+def test_compact_setpoint_damaged_is_refused_with_its_kind(damage, kind):
+    p, n = _compact()
+    with pytest.raises(MessageDroppedError) as e:
+        decode("setpoint", damage(p, n), CELL)
+    assert e.value.kind == kind

@@ -65,7 +65,9 @@ def _watch(session: Any, security: Any) -> PeerWatch:
         log.warning("link: --insecure: no authentication, no encryption: anyone who reaches "
                     "the endpoint can drive the leader")
         return PeerWatch(session, ())
-    return PeerWatch(session, security.peer_cns, security.revoked_cns)
+    from stereotrack.remote.handshake_watch import watch_handshakes
+
+    return PeerWatch(session, security.peer_cns, security.revoked_cns, watch_handshakes())
 
 
 def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None = None,
@@ -117,7 +119,7 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
         {"t0_s": t0, "transitions": [tuple(tr) for tr in recorder.transitions],
          "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
-         "peers": dict(watch.counts), "secure": security is not None,
+         "peers": watch.figures(), "secure": security is not None,
          "stop_outcome": outcome})
 
 
@@ -170,5 +172,5 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
         session.close()
     return {**summary.to_dict(), "setpoints": {"received": remote.received,
                                                "accepted": remote.accepted},
-            "dropped": dict(remote.dropped), "peers": dict(watch.counts),
+            "dropped": dict(remote.dropped), "peers": watch.figures(),
             "secure": security is not None}

@@ -9,6 +9,19 @@ with ``jsonschema``) and raises :class:`MessageDroppedError` with ``kind``:
   or another cell (``cell``).
 
 The receivers count each kind and go on (a bad message never reaches the control loop).
+
+Set-points also come in a compact binary form (:func:`encode_compact`, about 80 bytes against
+about 250 of JSON), the one the station sends: on a secure link QUIC's congestion control
+holds the station's sending to a window of a few packets' bytes per round trip after losses,
+and 50 JSON set-points a second over a 300 ms round trip with 3 % loss do not fit in it (they
+queue, come late, and the dead-man stops the leader); the compact ones do. Its layout, big
+endian: the magic ``b"\xb5SP"`` (never the start of UTF-8 JSON) and version byte 1, the cell
+name (a length byte, ASCII), ``seq`` (u64), ``t_send_s`` (f64), ``v_world_m_s`` (3 f64), a
+flags byte (1: enabled, 2: a status transit minimum, 4: an image age), then ``link``'s
+``status_transit_min_s``, ``image_fps``, ``image_loss``, ``image_age_ms`` (f64 each; an absent
+one 0). Decoded to the same :class:`SetPoint`, judged by the same rules as the schema's
+(finite numbers, seq >= 1, the cell's name, image_fps >= 0, 0 <= image_loss <= 1); any other
+length or content is ``malformed``, another version or cell ``foreign``.
 """
 
 from __future__ import annotations
@@ -24,11 +37,15 @@ from stereotrack.errors import StereotrackError
 from stereotrack.remote.schemas import SCHEMAS
 
 __all__ = ["CellState", "CellStatus", "ImageFrame", "LinkQuality", "MessageDroppedError",
-           "SetPoint", "StationView", "decode", "encode"]
+           "SetPoint", "StationView", "decode", "encode", "encode_compact"]
 
 DROP_KINDS = ("malformed", "foreign", "stale", "out_of_sequence")
 _JPEG_SOI = b"\xff\xd8"
 _MAX_HEADER = 4096
+_COMPACT_MAGIC = b"\xb5SP"
+_COMPACT_VERSION = 1
+_COMPACT_BODY = struct.Struct(">Qd3dB4d")
+_ENABLED, _HAS_TRANSIT, _HAS_AGE = 1, 2, 4
 
 
 class MessageDroppedError(StereotrackError):
@@ -144,6 +161,44 @@ def encode(message: SetPoint | CellStatus | CellState | ImageFrame) -> bytes:
     return struct.pack(">I", len(text)) + text + (jpeg or b"")
 
 
+def encode_compact(sp: SetPoint) -> bytes:
+    """The set-point's compact binary form (module docstring)."""
+    name = sp.cell.encode("ascii")
+    lk = sp.link
+    flags = ((_ENABLED if sp.enabled else 0)
+             | (0 if lk.status_transit_min_s is None else _HAS_TRANSIT)
+             | (0 if lk.image_age_ms is None else _HAS_AGE))
+    body = _COMPACT_BODY.pack(sp.seq, sp.t_send_s, *sp.v_world_m_s, flags,
+                              lk.status_transit_min_s or 0.0, lk.image_fps, lk.image_loss,
+                              lk.image_age_ms or 0.0)
+    return _COMPACT_MAGIC + bytes([_COMPACT_VERSION, len(name)]) + name + body
+
+
+def _decode_compact(payload: bytes, cell: str) -> SetPoint:
+    if len(payload) < 5:
+        raise MessageDroppedError("malformed", "compact set-point shorter than its header")
+    if payload[3] != _COMPACT_VERSION:
+        raise MessageDroppedError("foreign", f"compact set-point version {payload[3]}, "
+                                  f"expected {_COMPACT_VERSION}")
+    n = payload[4]
+    if len(payload) != 5 + n + _COMPACT_BODY.size:
+        raise MessageDroppedError("malformed", f"compact set-point of {len(payload)} bytes, "
+                                  f"expected {5 + n + _COMPACT_BODY.size}")
+    name = payload[5:5 + n].decode("ascii", errors="replace")
+    if name != cell:
+        raise MessageDroppedError("foreign", f"cell {name!r}, expected {cell!r}")
+    seq, t, vx, vy, vz, flags, transit, fps, loss, age = _COMPACT_BODY.unpack(payload[5 + n:])
+    numbers = (t, vx, vy, vz, transit, fps, loss, age)
+    if not all(math.isfinite(x) for x in numbers):
+        raise MessageDroppedError("malformed", "compact set-point: a number not finite")
+    if seq < 1 or fps < 0 or not 0 <= loss <= 1 or flags & ~(_ENABLED | _HAS_TRANSIT | _HAS_AGE):
+        raise MessageDroppedError("malformed", f"compact set-point: seq {seq}, image_fps "
+                                  f"{fps}, image_loss {loss}, flags {flags:#x}")
+    view = StationView(transit if flags & _HAS_TRANSIT else None, fps, loss,
+                       age if flags & _HAS_AGE else None)
+    return SetPoint(name, seq, t, (vx, vy, vz), bool(flags & _ENABLED), view)
+
+
 @cache
 def _validator(kind: str) -> Any:
     from jsonschema import Draft202012Validator
@@ -191,6 +246,8 @@ def decode(kind: str, payload: bytes, cell: str) -> SetPoint | CellStatus | Cell
         if not jpeg.startswith(_JPEG_SOI):
             raise MessageDroppedError("malformed", "image bytes are not a JPEG")
         return ImageFrame(**_known(ImageFrame, doc), jpeg=jpeg)
+    if kind == "setpoint" and payload.startswith(_COMPACT_MAGIC):
+        return _decode_compact(payload, cell)
     doc = _parse(kind, payload, cell)
     if kind == "setpoint":
         return SetPoint(**{**_known(SetPoint, doc), "v_world_m_s": tuple(doc["v_world_m_s"]),

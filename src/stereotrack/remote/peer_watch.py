@@ -9,8 +9,9 @@ common name (``Link.auth_identifier``), counted and logged once per name.
 * a link with no certificate name (only on an ``--insecure`` link): ``unauthenticated``.
 
 A peer with no certificate, one of another CA or an expired one never has a link: Zenoh's
-handshake refuses it (its log, with ``RUST_LOG=warn``: "QUIC acceptor failed ... invalid peer
-certificate"), and it never reaches this nor the set-point subscriber.
+handshake refuses it, and it never reaches this nor the set-point subscriber; those are counted
+by reason from Zenoh's log (:mod:`stereotrack.remote.handshake_watch`, ``handshakes`` here):
+:meth:`PeerWatch.figures` gives both, ``handshakes_refused`` the ones since this watch began.
 """
 
 from __future__ import annotations
@@ -29,10 +30,14 @@ class PeerWatch:
         session: the cell's Zenoh session.
         admitted_cns: the stations' certificate names let in.
         revoked_cns: the revoked stations' (for the log's words).
+        handshakes: the process's :class:`~stereotrack.remote.handshake_watch.HandshakeWatch`
+            (a secure link's), or None.
     """
 
     def __init__(self, session: Any, admitted_cns: tuple[str, ...],
-                 revoked_cns: tuple[str, ...] = ()) -> None:
+                 revoked_cns: tuple[str, ...] = (), handshakes: Any = None) -> None:
+        self.handshakes = handshakes
+        self._handshakes0 = {} if handshakes is None else handshakes.snapshot()
         self.admitted_cns = frozenset(admitted_cns)
         self.revoked_cns = frozenset(revoked_cns)
         self.counts = {"admitted": 0, "refused": 0, "unauthenticated": 0}
@@ -68,6 +73,17 @@ class PeerWatch:
         elif kind == "admitted":
             log.info("link: %s at %s (certificate of the cell's CA)", name, where)
         return kind
+
+    def figures(self) -> dict[str, Any]:
+        """The counts, and ``handshakes_refused``: reason -> count since this watch began
+        (None when not counted: an insecure link, or the log could not be read)."""
+        hs = self.handshakes
+        refused = None
+        if hs is not None and hs.available:
+            refused = {k: n - self._handshakes0.get(k, 0) for k, n in hs.snapshot().items()
+                       if n > self._handshakes0.get(k, 0)}
+        with self._lock:
+            return {**self.counts, "handshakes_refused": refused}
 
     def close(self) -> None:
         try:

@@ -36,7 +36,7 @@ from stereotrack.remote.codec import (
     SetPoint,
     StationView,
     decode,
-    encode,
+    encode_compact,
 )
 from stereotrack.remote.keys import link_keys
 from stereotrack.remote.session import best_effort_publisher
@@ -156,7 +156,7 @@ class Station:
         v = tuple(float(x) for x in np.asarray(v_world_m_s, dtype=float).reshape(3))
         t = self.now()
         sp = SetPoint(self.cell_name, self._seq, t, v, bool(enabled), self._view_cached)
-        self._pub.put(encode(sp))
+        self._pub.put(encode_compact(sp))
         self.sent[self._seq] = t
         if len(self.sent) > self.keep:
             self.sent.pop(next(iter(self.sent)))
