@@ -152,7 +152,12 @@ def test_the_attacks_on_the_served_page_apply_nothing():
         assert page_input.posts == 0 and station.last_command[1] is False
         # the page's own requests, as its script makes them
         code, html = _request(page.url)
-        assert code == 200 and b"X-Stereotrack-Token" in html
+        assert code == 200 and b"station_page.js" in html
+        script = f"{base}/station_page.js?token={page.guard.token}"
+        code, js = _request(script)
+        assert code == 200 and b"X-Stereotrack-Token" in js
+        assert _request(base + "/station_page.js")[0] == 403  # the scripts want the token too
+        assert _request(f"{base}/nothing.js?token={page.guard.token}")[0] == 404
         code, figures = _request(base + "/figures.json",
                                  headers={TOKEN_HEADER: page.guard.token})
         assert code == 200 and json.loads(figures)["page_refused"] >= 155

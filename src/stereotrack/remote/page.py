@@ -4,16 +4,29 @@ Only the tab the station opened may use it: every request carries the run's toke
 the Host and Origin checks of :mod:`stereotrack.remote.page_guard` (``url`` has the token).
 
     GET  /?token=T      the page
+    GET  /NAME.js       the page's scripts (the package's ``remote/*.js``: station_picture.js,
+                        station_page.js, the video's station_video.js; 404 for another name)
     GET  /figures.json  the station's figures (delay, loss, latency, status, the alert), both
-                        robots' link origins and the target (world, m) for the 3D view
+                        robots' link origins and the target (world, m) for the 3D view, the
+                        ages the page marks stale by, each eye's overlay
     GET  /image.jpg     the newest camera frame (204 before any)
     POST /input         the operator's input from the page: {"v_world_m_s": [3], "enabled": b}
 
-The page draws the camera image, the cell in 3D (the robots as lines through their link
-origins, seen from a view the operator can turn), the figures, and the alert prominently (a red
-banner: why the cell does not follow); it reads the gamepad through the browser's Gamepad API
-(left stick: x/y, right stick: z, right shoulder button held: enabled) or the keyboard (w/s,
-a/d, r/f; space held: enabled) and posts it at 25 Hz.
+The page shows the live picture as its main element in a display mode the operator picks (both
+eyes side by side, red-cyan anaglyph, either eye alone: ``station_picture.js``), with the target
+point and each eye's view centre drawn over it, the cell in 3D (the robots as lines through
+their link origins, seen from a view the operator can turn), the figures, and the alert
+prominently (a red banner: why the cell does not follow); when news stops (the cell's status
+older than ``STALE_AFTER_S``, no new picture) the picture is dimmed under a STALE banner and
+the figures greyed with their age, until news returns. It reads the gamepad through the
+browser's Gamepad API (left stick: x/y, right stick: z, right shoulder button held: enabled) or
+the keyboard (w/s, a/d, r/f; space held: enabled) and posts it at 25 Hz.
+
+Figures added here to the station's (:meth:`StationPage.figures`): ``status_age_ms`` (the
+newest status's age on arrival, station clock; None before any), ``image_received_age_ms``
+(the same for the newest JPEG), ``stale_after_s``, ``overlay`` (``{"eyes": [...]}``, each eye's
+:class:`~stereotrack.remote.target_overlay.EyeOverlay` from the newest state; None without a
+rig or a state).
 """
 
 from __future__ import annotations
@@ -21,6 +34,7 @@ from __future__ import annotations
 import errno
 import json
 import logging
+import re
 import sys
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -32,11 +46,14 @@ import numpy as np
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.remote.page_guard import PageGuard
 
-__all__ = ["StationPage"]
+__all__ = ["STALE_AFTER_S", "StationPage"]
 
 log = logging.getLogger(__name__)
 
 _MAX_POST = 4096
+STALE_AFTER_S = 1.0
+"""News older than this is stale on the page (the station's alert says the link is down then)."""
+_SCRIPT = re.compile(r"/([a-z_]+\.js)")
 
 
 class _Poses:
@@ -77,14 +94,21 @@ class StationPage:
     """Args: station: the :class:`~stereotrack.remote.station.Station`; page_input: its
     :class:`~stereotrack.remote.page_input.PageInput`; cell: the cell file (robots to draw);
     port: on 127.0.0.1 (0: any free port, see ``url``); token: the run's page token (None: a
-    fresh one, see :class:`~stereotrack.remote.page_guard.PageGuard`)."""
+    fresh one, see :class:`~stereotrack.remote.page_guard.PageGuard`); rig: the camera rig
+    (:class:`~stereotrack.video.rig.CameraRig`; None: no target overlay)."""
 
     def __init__(self, station: Any, page_input: Any, cell: Any, port: int = 8090,
-                 token: str | None = None) -> None:
+                 token: str | None = None, rig: Any = None) -> None:
+        from stereotrack.remote.target_overlay import TargetOverlay
+
         self.station = station
         self.page_input = page_input
         self.poses = _Poses(cell)
-        self.html = resources.files("stereotrack.remote").joinpath("station.html").read_bytes()
+        self.overlay = None if rig is None else TargetOverlay(cell.follower_robot(), rig)
+        files = resources.files("stereotrack.remote")
+        self.html = files.joinpath("station.html").read_bytes()
+        self.scripts = {f.name: f.read_bytes() for f in files.iterdir()
+                        if _SCRIPT.fullmatch("/" + f.name)}
         page = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -117,6 +141,8 @@ class StationPage:
                 elif path == "/figures.json":
                     body = json.dumps(page.figures(), allow_nan=False, default=float).encode()
                     self._send(200, body, "application/json")
+                elif _SCRIPT.fullmatch(path) and path[1:] in page.scripts:
+                    self._send(200, page.scripts[path[1:]], "text/javascript; charset=utf-8")
                 elif path == "/image.jpg":
                     jpeg = page.station.jpeg
                     if jpeg is None:
@@ -165,7 +191,17 @@ class StationPage:
                      "target": None if st.p_target_world_m is None
                      else list(st.p_target_world_m)}
         last = self.station.images[-1] if self.station.images else None
+        now = self.station.now()
+        t_status = self.station.t_status_s
+        overlay = None
+        if self.overlay is not None and st is not None:
+            eyes = self.overlay.overlays(st.q_follower_rad, st.p_target_world_m)
+            overlay = {"eyes": [e.to_dict() for e in eyes]}
         f.update(scene=scene, image_seq=None if last is None else last.seq,
+                 status_age_ms=None if t_status is None else 1e3 * (now - t_status),
+                 image_received_age_ms=None if last is None
+                 else 1e3 * (now - last.t_receive_s),
+                 stale_after_s=STALE_AFTER_S, overlay=overlay,
                  page_input={"posts": self.page_input.posts, "refused": self.page_input.refused},
                  page_refused=sum(self.guard.refused.values()))
         return _finite(f)
