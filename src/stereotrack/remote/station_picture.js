@@ -22,9 +22,9 @@
 // latency (onStats), pointing error.
 //
 // Stale: the cell's status older than stale_after_s (or the station not answering), or no new
-// picture for max(stale_after_s, 3 frame intervals), or the video's own stats saying so: the
-// picture dimmed under a STALE banner that says why, the figures greyed with their age
-// (station_page.js); both cleared as soon as news returns.
+// picture for max(stale_after_s, 3 frame intervals), or the video's own stats saying so:
+// everything marked at once, the picture dimmed under a STALE banner that says why, the
+// figures greyed with the cell's news age; all cleared as soon as news returns.
 "use strict";
 
 const MODES = ["sbs", "anaglyph", "left", "right"];
@@ -96,9 +96,7 @@ window.stationPicture = (() => {
       ctx.drawImage(eyeCanvas, 0, 0);
       ctx.globalCompositeOperation = "source-over";
     } else {
-      ctx.globalCompositeOperation = "copy";
       for (const q of p.list) ctx.drawImage(el, q.sx, 0, ew, h, q.x, 0, ew, h);
-      ctx.globalCompositeOperation = "source-over";
     }
     s.drawn += 1;
     s.lastDrawMs.push(performance.now() - t0);
@@ -209,7 +207,7 @@ window.stationPicture = (() => {
     stage.classList.toggle("stale", s.stale);
     stage.dataset.stale = s.stale ? "1" : "0";
     document.getElementById("stale_why").textContent = s.reasons.join("; ");
-    document.getElementById("figures").classList.toggle("stale", news.length > 0);
+    document.getElementById("figures").classList.toggle("stale", s.stale);  // all at once
     document.getElementById("news_age").textContent = newsAge(now);
     const v = s.stats, mono = s.eyes !== 2;
     document.getElementById("mono").style.display = mono ? "inline" : "none";
