@@ -26,7 +26,9 @@ VIDEO_STUB = """
   const cfg = Object.assign({eyes: 2, w: 640, h: 480, fps: 30, images: null, latency_ms: 42},
                             window.__patternConfig || {});
   window.__pattern = {running: true, frames: 0, started: false};
-  const pictures = (cfg.images || []).map((src) => { const i = new Image(); i.src = src; return i; });
+  const pictures = (cfg.images || []).map((src) => {
+    const i = new Image(); i.src = src; return i;
+  });
   const stub = {start(video, opts) {
     window.__pattern.started = true;
     window.__pattern.token = opts.token;
