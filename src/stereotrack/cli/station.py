@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     mode.add_argument("--demo", action="store_true", help="cell and station through the "
                       "link emulator on this machine")
     c = p.add_argument_group("connect")
-    c.add_argument("--port", type=tcp_port, default=8090, help="the page's port on 127.0.0.1")
+    c.add_argument("--port", type=tcp_port, default=None, help="the page's port on 127.0.0.1 "
+                   "(default: 8090; --demo: any free port, its address printed on stderr)")
     c.add_argument("--no-browser", action="store_true", help="do not open a browser")
     from stereotrack.cli.cell_keys import add_link_arguments
 
@@ -76,7 +77,8 @@ def _station(args: argparse.Namespace) -> int:
     report = run_demo(cell, DemoOptions(
         delay_ms=args.delay_ms, jitter_ms=args.jitter_ms, loss=args.loss,
         cut=None if args.cut_s is None else tuple(args.cut_s), duration_s=args.duration_s,
-        seed=args.seed, local=not args.no_local, secure=not args.insecure))
+        seed=args.seed, local=not args.no_local, secure=not args.insecure,
+        page_port=0 if args.port is None else args.port), on_page=_say_page)
     d = report.to_dict()
     if args.json:
         print(json.dumps(d, indent=2, allow_nan=True))
@@ -98,12 +100,21 @@ def _connect(args: argparse.Namespace) -> int:
                                             and args.duration_s > 0):
         raise InvalidInputError("--duration-s", "a duration > 0 s", f"{args.duration_s}")
     cell = load_cell_file(args.cell)
-    figures = serve_station(cell, endpoint, port=args.port, open_browser=not args.no_browser,
+    port = 8090 if args.port is None else args.port
+    figures = serve_station(cell, endpoint, port=port, open_browser=not args.no_browser,
                             duration_s=args.duration_s,
                             security=station_link_security(args, cell))
     if args.json:
         print(json.dumps(figures, indent=2, allow_nan=True))
     return 0
+
+
+def _say_page(url: str) -> None:
+    """The demo's page address, on stderr (stdout stays the figures, --json clean)."""
+    import sys
+
+    print(f"stereotrack station --demo: the station's page at {url} (until the run ends)",
+          file=sys.stderr, flush=True)
 
 
 def _text(d: dict) -> str:

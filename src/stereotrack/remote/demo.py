@@ -22,6 +22,9 @@ with both sides' clocks read on this machine:
 * ``dropped_messages``: by kind, the cell's (set-points) and the station's (status, state,
   image) together, and each side's.
 
+With ``page_port``, the station's page (:mod:`stereotrack.remote.page`) is served for the run:
+the operator sees the view (the script drives).
+
 Security on (``secure``, the default): a throw-away CA, the cell's and one station's
 certificates in a temporary directory (removed at the end), the link QUIC with mutual TLS and
 the access control of :mod:`stereotrack.remote.link_security`; off (``--insecure``): plain UDP.
@@ -39,6 +42,8 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -85,6 +90,9 @@ class DemoOptions:
     reliable_stream: bool = False
     """A measurement's, with ``secure``: Zenoh's reliable QUIC stream (``?rel=1``, lost packets
     retransmitted, in order) instead of its unreliable QUIC datagrams."""
+    page_port: int | None = None
+    """Serve the station's page on 127.0.0.1 at this port for the run (0: any free port; the
+    URL with its token goes to ``run_demo``'s ``on_page``); None: no page."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and 2.0 <= self.duration_s <= 3600.0):
@@ -211,10 +219,10 @@ def _inject(session: Any, station: Any, n: int) -> None:
     raw.undeclare()
 
 
-def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
-    """Module docstring."""
+def run_demo(cell: Any, options: DemoOptions, on_page: Any = None) -> DemoReport:
+    """Module docstring; ``on_page(url)`` once the page is served (``options.page_port``)."""
     if not options.secure:
-        return _run_demo(cell, options, None, None)
+        return _run_demo(cell, options, None, None, on_page)
     from stereotrack.remote.link_security import cell_security, station_security
     from stereotrack.remote.pki import make_cell_keys, make_station_keys
 
@@ -222,11 +230,29 @@ def run_demo(cell: Any, options: DemoOptions) -> DemoReport:
         make_cell_keys(cell.name, d)
         make_station_keys(cell.name, d, "demo")
         return _run_demo(cell, options, cell_security(cell.name, d),
-                         station_security(cell.name, f"{d}/stations/demo"))
+                         station_security(cell.name, f"{d}/stations/demo"), on_page)
 
 
-def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
-              ) -> DemoReport:
+@contextmanager
+def _page(station: Any, cell: Any, options: DemoOptions, on_page: Any) -> Iterator[Any]:
+    """The station's page for the run (none without ``page_port``): the operator watches,
+    the script drives (the page's input goes nowhere)."""
+    if options.page_port is None:
+        yield None
+        return
+    from stereotrack.remote.page import StationPage, rig_of
+    from stereotrack.remote.page_input import PageInput
+
+    with StationPage(station, PageInput(cell.operator.max_speed_m_s), cell, options.page_port,
+                     rig=rig_of(cell)) as page:
+        log.info("demo: the station's page at %s", page.url)
+        if on_page is not None:
+            on_page(page.url)
+        yield page
+
+
+def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any,
+              on_page: Any = None) -> DemoReport:
     from stereotrack.remote.session import open_session
     from stereotrack.remote.station import Station
     from stereotrack.remote.stop_figures import worst
@@ -262,7 +288,7 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                 station = Station(session, cell.name, lambda t: ((0.0, 0.0, 0.0), False),
                                   clock_offset_s=options.station_clock_offset_s,
                                   rt_priority=CELL_RT_PRIORITY)
-                with station:
+                with station, _page(station, cell, options, on_page):
                     t_wait = time.perf_counter()
                     # up both ways: the cell's status here, and the cell has had a set-point of
                     # ours (its subscriber's declaration reached this side: before that, Zenoh

@@ -46,7 +46,7 @@ import numpy as np
 from stereotrack.errors import InvalidInputError, StereotrackError
 from stereotrack.remote.page_guard import PageGuard
 
-__all__ = ["STALE_AFTER_S", "StationPage"]
+__all__ = ["STALE_AFTER_S", "StationPage", "rig_of"]
 
 log = logging.getLogger(__name__)
 
@@ -232,3 +232,14 @@ def _finite(x: Any) -> Any:
     if isinstance(x, list | tuple):
         return [_finite(v) for v in x]
     return x
+
+
+def rig_of(cell: Any) -> Any:
+    """The cell's camera rig (:meth:`stereotrack.video.rig.CameraRig.from_cell`) for the
+    overlays; None where this installation has no rig module yet (no overlays then)."""
+    try:
+        from stereotrack.video.rig import CameraRig
+    except ImportError:
+        log.info("page: no camera rig (stereotrack.video.rig): no target overlay")
+        return None
+    return CameraRig.from_cell(cell)

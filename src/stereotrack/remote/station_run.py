@@ -55,7 +55,7 @@ def serve_station(cell: Any, endpoint: str, *, port: int = 8090, open_browser: b
     """Module docstring; ``security``: the station's keys and rules
     (:class:`~stereotrack.remote.link_security.LinkSecurity`; None: plain, ``--insecure``);
     ``on_ready(url)`` once the page is served. Returns the last figures."""
-    from stereotrack.remote.page import StationPage
+    from stereotrack.remote.page import StationPage, rig_of
     from stereotrack.remote.page_input import PageInput
     from stereotrack.remote.session import open_session
     from stereotrack.remote.station import Station
@@ -69,7 +69,8 @@ def serve_station(cell: Any, endpoint: str, *, port: int = 8090, open_browser: b
     stop = threading.Event()
     try:
         with Station(session, cell.name, page_input.command) as station, \
-                StationPage(station, page_input, cell, port) as page, on_stop(stop.set):
+                StationPage(station, page_input, cell, port, rig=rig_of(cell)) as page, \
+                on_stop(stop.set):
             print(f"stereotrack station: {page.url} (cell {cell.name} at {endpoint})",
                   flush=True)
             if open_browser:
