@@ -113,7 +113,8 @@ window.stationPicture = (() => {
 
   function layout() {  // the picture as large as the window allows, its aspect kept
     const box = stage.parentElement.getBoundingClientRect();
-    const availW = box.width, availH = window.innerHeight - box.top - 12;
+    const availW = box.width;
+    const availH = window.innerHeight - stage.getBoundingClientRect().top - 12;
     const k = Math.max(0.1, Math.min(availW / picture.width, availH / picture.height));
     const cw = Math.floor(picture.width * k), ch = Math.floor(picture.height * k);
     for (const c of [picture, marks]) { c.style.width = cw + "px"; c.style.height = ch + "px"; }
@@ -207,7 +208,9 @@ window.stationPicture = (() => {
     stage.classList.toggle("stale", s.stale);
     stage.dataset.stale = s.stale ? "1" : "0";
     document.getElementById("stale_why").textContent = s.reasons.join("; ");
-    document.getElementById("figures").classList.toggle("stale", s.stale);  // all at once
+    for (const id of ["figures", "hud", "scene"]) {  // all at once
+      document.getElementById(id).classList.toggle("stale", s.stale);
+    }
     document.getElementById("news_age").textContent = newsAge(now);
     const v = s.stats, mono = s.eyes !== 2;
     document.getElementById("mono").style.display = mono ? "inline" : "none";
