@@ -11,7 +11,7 @@ follower's session (with its target) and on every further driven robot's (a cell
 a :class:`~stereotrack.recording.taps.LeaderTap` on a monitored leader (the follower's target
 source, or the source an estimate wraps); each gets a ring of its own (one producer each: the
 main loop, a session thread, the target thread). The log records of the ``stereotrack`` logger
-go into a log ring. The writer (:func:`~stereotrack.recording.writer.writer_main`) runs in a
+go into a log ring. The writer (:func:`~stereotrack.recording.writer_process.writer_main`) runs in a
 process of its own, so that encoding and compressing never take the interpreter's lock from the
 loop, under SCHED_IDLE and, when the server is pinned to a CPU (its ``options.cpu``), on the
 other CPUs (:mod:`stereotrack.recording.writer_placement`). On exit the taps come off, the
@@ -21,6 +21,11 @@ many messages each topic got, how many rows each ring dropped, and whether the r
 early (its disk full: :mod:`stereotrack.recording.recording_sink`). :meth:`Recorder.stored_rows`
 counts each robot's cycles in the file's complete chunks, as the writer reports them: what a
 test waits on.
+
+The camera's video: :meth:`Recorder.add_video` (after :meth:`Recorder.start` or
+:meth:`Recorder.attach_server`) gives the :class:`~stereotrack.recording.video_recording.
+VideoRecording` the video pipeline hands each frame and each presented-frame report to; its
+packets go to the writer on a pipe of their own; it is closed first, on :meth:`Recorder.close`.
 """
 
 from __future__ import annotations
@@ -41,8 +46,9 @@ from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.pieces import check_target, is_folder
 from stereotrack.recording.ring import SharedRing
 from stereotrack.recording.taps import LOG_ROW_BYTES, LeaderTap, RingLogHandler, SessionTap
-from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport, writer_main
+from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport
 from stereotrack.recording.writer_placement import raise_writer
+from stereotrack.recording.writer_process import writer_main
 from stereotrack.stopping import end_worker, start_worker
 
 __all__ = ["Recorder", "robots_metadata", "run_metadata"]
@@ -110,6 +116,9 @@ class Recorder:
                 "meaning": "only every other block of this many follower cycles is recorded "
                 "(the first block is): a benchmark's recording"}
         self.report: WriterReport | None = None
+        self.video_stats: Any = None
+        """The video recording's :class:`~stereotrack.recording.video_recording.VideoStats` (after
+        :meth:`close`; None: no video)."""
         self.clock_offset_ns = time.time_ns() - time.perf_counter_ns()
         """Wall clock minus the run clock (perf_counter), in the file as metadata."""
         self._rings: dict[str, SharedRing] = {}
@@ -119,6 +128,9 @@ class Recorder:
         self._log_handler: RingLogHandler | None = None
         self._proc: Any = None
         self._conn: Any = None
+        self._video_conn: Any = None
+        self.video: Any = None
+        """The :class:`~stereotrack.recording.video_recording.VideoRecording` (None: no video)."""
         self.summary: dict[str, Any] | None = None
 
     # -- set-up (before the run) -----------------------------------------------------------
@@ -129,8 +141,10 @@ class Recorder:
         ring = SharedRing(self.options.capacity, layout.width, "f8")
         ring.watch(int(self.options.capacity * self.options.catch_up_fill), self._raise_writer)
         self._rings[role] = ring
+        fid = getattr(robot, "_frame_id", None)
+        camera = None if fid is None else str(robot.model.frames[fid].name)
         self._streams.append(StreamSpec(role, robot.n_joints, ring.spec, robot.model,
-                                        robot.T_world_base.copy(), target, rsi))
+                                        robot.T_world_base.copy(), target, rsi, camera))
         return ring
 
     def tap_session(self, role: str, session: Any, *, target: bool) -> None:
@@ -202,12 +216,14 @@ class Recorder:
             "meaning": "log time [ns, wall clock] = clock_offset_ns + t_s * 1e9"}}
         ctx = mp.get_context("spawn")
         parent, child = ctx.Pipe()
+        video_in, self._video_conn = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(target=writer_main, name="stereotrack-recorder", daemon=True,
                                  args=(str(self.path), tuple(self._streams),
                                        self._log_ring.spec, self.options,
-                                       self.clock_offset_ns, meta, child))
+                                       self.clock_offset_ns, meta, child, video_in))
         start_worker(self._proc)  # Ctrl-C reaches the run only (stereotrack.stopping)
         child.close()
+        video_in.close()
         self._conn = parent
         if not parent.poll(_START_TIMEOUT_S) or parent.recv() != "ready":
             self._end_process()
@@ -215,6 +231,20 @@ class Recorder:
         self._log_handler = RingLogHandler(self._log_ring)
         logging.getLogger("stereotrack").addHandler(self._log_handler)
         log.info("recording to %s", self.path)
+
+    def add_video(self, eyes: tuple[Any, ...], fps: float, **options: Any) -> Any:
+        """Record the camera's video: ``eyes`` each eye's calibration (the rig's ``EyeModel``
+        or :class:`~stereotrack.recording.video_calibration.EyeCalibration`), ``fps`` the
+        source's rate, ``options`` the :class:`~stereotrack.recording.video_recording.
+        VideoRecording`'s; returns it (its ``add(frame)``, ``add_presented(...)``)."""
+        from stereotrack.recording.video_recording import VideoRecording
+
+        if self._video_conn is None:
+            raise StereotrackError("the recorder's writer is not running: start it first")
+        if self.video is not None:
+            raise StereotrackError("the recorder already records a video")
+        self.video = VideoRecording(self._video_conn.send, eyes, fps, **options)
+        return self.video
 
     def stored_rows(self) -> dict[str, int]:
         """Each stream's rows (cycles) in the file's complete chunks, as the writer reports them
@@ -250,6 +280,9 @@ class Recorder:
         if self._log_handler is not None:
             logging.getLogger("stereotrack").removeHandler(self._log_handler)
             self._log_handler = None
+        if self.video is not None:
+            self.video_stats = self.video.close()
+            self.video = None
         self.run_over()
         if self._conn is not None:
             try:
@@ -284,6 +317,9 @@ class Recorder:
 
     def _end_process(self) -> None:
         proc, self._proc = self._proc, None
+        if self._video_conn is not None:
+            self._video_conn.close()
+            self._video_conn = None
         if self._conn is not None:
             self._conn.close()
             self._conn = None

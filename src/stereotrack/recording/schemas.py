@@ -15,6 +15,12 @@ Topics (``R`` is the robot's role, ``follower`` or ``leader``):
 * ``/target`` (stereotrack.Target): the follower's target, measured and estimated;
 * ``/tf`` (foxglove.FrameTransforms): every link of both robots in the ``world`` frame;
 * ``/follower/camera/image`` (foxglove.CompressedImage): the follower camera's picture (PNG);
+* ``/follower/camera/<eye>/video`` (foxglove.CompressedVideo): each eye's H.264 (``left``,
+  ``right``; a mono camera: ``mono``), ``/follower/camera/<eye>/calibration``
+  (foxglove.CameraCalibration), ``/follower/camera/tf`` (foxglove.FrameTransforms: the camera
+  at each frame, the eyes on it), ``/follower/camera/latency`` (stereotrack.VideoLatency: the
+  glass-to-glass latency of each presented frame), ``/follower/camera/status``
+  (stereotrack.VideoStatus): :mod:`stereotrack.recording.video_writer`;
 * ``/log`` (foxglove.Log): the run's log messages;
 * ``/recorder/status`` (stereotrack.RecorderStatus): samples the recorder dropped so far.
 """
@@ -24,7 +30,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-__all__ = ["SCHEMAS", "TOPIC_SCHEMAS", "cycle_topic", "rsi_topic", "schema_bytes"]
+__all__ = ["EYES", "SCHEMAS", "TOPIC_SCHEMAS", "cycle_topic", "rsi_topic", "schema_bytes"]
 
 _TIME = {"type": "object", "title": "time",
          "properties": {"sec": {"type": "integer", "minimum": 0},
@@ -63,6 +69,43 @@ COMPRESSED_IMAGE: dict[str, Any] = {
     "properties": {"timestamp": _TIME, "frame_id": {"type": "string"},
                    "data": {"type": "string", "contentEncoding": "base64"},
                    "format": {"type": "string"}}}
+
+COMPRESSED_VIDEO: dict[str, Any] = {
+    "title": "foxglove.CompressedVideo", "type": "object",
+    "properties": {"timestamp": _TIME, "frame_id": {"type": "string"},
+                   "data": {"type": "string", "contentEncoding": "base64",
+                            "description": "one frame: H.264 Annex B, SPS/PPS before a key "
+                            "frame, no B-frames"},
+                   "format": {"type": "string", "description": "h264"}}}
+
+CAMERA_CALIBRATION: dict[str, Any] = {
+    "title": "foxglove.CameraCalibration", "type": "object",
+    "properties": {"timestamp": _TIME, "frame_id": {"type": "string"},
+                   "width": {"type": "integer", "minimum": 0},
+                   "height": {"type": "integer", "minimum": 0},
+                   "distortion_model": {"type": "string"},
+                   "D": {"type": "array", "items": {"type": "number"}},
+                   **{m: {"type": "array", "items": {"type": "number"}, "minItems": n,
+                          "maxItems": n} for m, n in (("K", 9), ("R", 9), ("P", 12))}}}
+
+VIDEO_LATENCY: dict[str, Any] = {
+    "title": "stereotrack.VideoLatency", "type": "object",
+    "description": "One frame presented to the operator (the station page's report): when it "
+    "was captured and when it was on screen, both on the cell's run clock.",
+    "properties": {"seq": {"type": "integer", "minimum": 0},
+                   "t_capture_s": {"type": "number"}, "t_presented_s": {"type": "number"},
+                   "latency_ms": {"type": "number", "description": "glass to glass"}},
+    "required": ["seq", "t_capture_s", "t_presented_s", "latency_ms"]}
+
+VIDEO_STATUS: dict[str, Any] = {
+    "title": "stereotrack.VideoStatus", "type": "object",
+    "description": "The video recording so far: frames recorded, key frames, frames dropped "
+    "(the encoder behind), frames rejected (bad input), presented-frame reports.",
+    "properties": {"t_s": {"type": "number"},
+                   **{k: {"type": "integer", "minimum": 0} for k in (
+                       "frames", "key_frames", "dropped", "rejected", "presented")},
+                   "encode_ms_per_frame": _NUMBER, "bitrate_bps": _NUMBER},
+    "required": ["frames", "dropped"]}
 
 ROBOT_CYCLE: dict[str, Any] = {
     "title": "stereotrack.RobotCycle", "type": "object",
@@ -119,8 +162,13 @@ RECORDER_STATUS: dict[str, Any] = {
     "required": ["dropped_total"]}
 
 SCHEMAS: dict[str, dict[str, Any]] = {s["title"]: s for s in (
-    FRAME_TRANSFORMS, LOG, COMPRESSED_IMAGE, ROBOT_CYCLE, RSI_TIMING, TARGET, RECORDER_STATUS)}
+    FRAME_TRANSFORMS, LOG, COMPRESSED_IMAGE, COMPRESSED_VIDEO, CAMERA_CALIBRATION,
+    VIDEO_LATENCY, VIDEO_STATUS, ROBOT_CYCLE, RSI_TIMING, TARGET, RECORDER_STATUS)}
 """Every schema by name."""
+
+
+EYES = ("left", "right", "mono")
+"""The eyes' names: a stereo rig's two, a mono camera's one."""
 
 
 def cycle_topic(role: str) -> str:
@@ -137,6 +185,11 @@ TOPIC_SCHEMAS: dict[str, str] = {
     "/recorder/status": "stereotrack.RecorderStatus",
     **{cycle_topic(r): "stereotrack.RobotCycle" for r in ("follower", "leader")},
     **{rsi_topic(r): "stereotrack.RsiTiming" for r in ("follower", "leader")},
+    **{f"/follower/camera/{e}/video": "foxglove.CompressedVideo" for e in EYES},
+    **{f"/follower/camera/{e}/calibration": "foxglove.CameraCalibration" for e in EYES},
+    "/follower/camera/tf": "foxglove.FrameTransforms",
+    "/follower/camera/latency": "stereotrack.VideoLatency",
+    "/follower/camera/status": "stereotrack.VideoStatus",
 }
 """Topic -> schema name."""
 

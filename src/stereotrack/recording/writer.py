@@ -1,17 +1,18 @@
 """The recorder's writer: ring rows in, MCAP messages out (in a process of its own).
 
-:func:`writer_main` runs in the recorder's process (started by
-:class:`~stereotrack.recording.recorder.Recorder`; under ``SCHED_IDLE`` and off the server's
-CPU: :mod:`stereotrack.recording.writer_placement`):
-every ``poll_s`` it drains each robot's ring and the log ring, turns each row into its messages
+:func:`~stereotrack.recording.writer_process.writer_main` runs it in the recorder's process
+(started by :class:`~stereotrack.recording.recorder.Recorder`; under ``SCHED_IDLE`` and off the
+server's CPU: :mod:`stereotrack.recording.writer_placement`): every ``poll_s`` it drains each
+robot's ring and the log ring, turns each row into its messages
 (:mod:`stereotrack.recording.cycle_record`), adds the link transforms of both robots at
 ``tf_rate_hz`` and the follower camera's picture at ``image_rate_hz`` (computed here, from the
 recorded joints, never in the loop), a ``/recorder/status`` message each second of run time
-with the rows each ring dropped, and hands the finished chunks to the OS. It ends on "stop" from
-the recorder, or when the recorder's process is gone (its pipe closes): either way it drains
-what is left and finishes the file. Into one file or a folder of pieces, and on a full disk it
-stops recording and goes on draining the rings (:mod:`stereotrack.recording.recording_sink`);
-after each flush it sets each ring's ``stored`` count (its rows in the file's complete chunks:
+with the rows each ring dropped, the camera's video (:mod:`stereotrack.recording.video_writer`),
+and hands the finished chunks to the OS. It ends on "stop" from the recorder, or when the
+recorder's process is gone (its pipe closes): either way it drains what is left and finishes
+the file. Into one file or a folder of pieces, and on a full disk it stops recording and goes
+on draining the rings (:mod:`stereotrack.recording.recording_sink`); after each flush it sets
+each ring's ``stored`` count (its rows in the file's complete chunks:
 :attr:`~stereotrack.recording.ring.SharedRing.stored`). :class:`RecordingWriter` is the same
 without a process or rings (the simulator's recordings: rows handed over directly).
 """
@@ -19,12 +20,8 @@ without a process or rings (the simulator's recordings: rows handed over directl
 from __future__ import annotations
 
 import base64
-import contextlib
 import logging
 import math
-import signal
-import time
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -39,9 +36,9 @@ from stereotrack.recording.ring import RingSpec, SharedRing
 from stereotrack.recording.schemas import cycle_topic, rsi_topic
 from stereotrack.recording.taps import decode_log_row
 from stereotrack.recording.transforms import LinkTransforms, time_fields
-from stereotrack.recording.writer_placement import WriterPlacement
+from stereotrack.recording.video_writer import VideoWriter
 
-__all__ = ["RecorderOptions", "RecordingWriter", "StreamSpec", "WriterReport", "writer_main"]
+__all__ = ["RecorderOptions", "RecordingWriter", "StreamSpec", "WriterReport"]
 
 log = logging.getLogger(__name__)
 
@@ -118,6 +115,8 @@ class StreamSpec(NamedTuple):
     """Its rows carry the follower's target (``/target``)."""
     rsi: bool = True
     """Its rows carry RSI timing (``/R/rsi``)."""
+    camera_frame: str | None = None
+    """The camera's frame in ``model`` (the follower's: the video's transforms)."""
 
 
 class WriterReport(NamedTuple):
@@ -163,6 +162,8 @@ class RecordingWriter:
         self._t_latest = -math.inf
         self._renderer: Any = None
         self._image_failed = False
+        self.video = VideoWriter(self)
+        """The camera's video (:mod:`stereotrack.recording.video_writer`)."""
 
     def t_ns(self, t_s: float) -> int:
         return self.offset_ns + int(round(t_s * 1e9))
@@ -192,6 +193,7 @@ class RecordingWriter:
         if self.log_ring is not None:
             for row in self.log_ring.drain():
                 self._log_message(row)
+        self.video.drain()
         self.periodic()
         self.sink.flush()
         stored = self.sink.stored
@@ -205,6 +207,8 @@ class RecordingWriter:
         spec = self.streams[role]
         sink = self.sink
         topic, timing = cycle_topic(role), rsi_topic(role)
+        if role == "follower":
+            self.video.rows(rows)
         for k, row in enumerate(rows.tolist()):  # Python floats: messages built faster
             if sink.ended_early is not None:  # disk full: the rows are drained, not recorded
                 return
@@ -329,6 +333,7 @@ class RecordingWriter:
             "line": max(0, int(rec.get("line") or 0))})
 
     def close(self) -> WriterReport:
+        self.video.drain(final=True)
         if math.isfinite(self._t_latest):
             self.status(self._t_latest)
         dropped = self.dropped()
@@ -340,52 +345,3 @@ class RecordingWriter:
         sink = self.sink
         return WriterReport(str(sink.path), dict(sink.counts), dropped, True, pieces=sink.pieces,
                             ended_early=sink.ended_early, ended_after_s=sink.ended_after_s)
-
-
-def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec | None,
-                options: RecorderOptions, clock_offset_ns: int,
-                metadata: Mapping[str, Mapping[str, str]], conn: Any) -> None:
-    """The writer process (module docstring), placed by
-    :class:`~stereotrack.recording.writer_placement.WriterPlacement` (SCHED_IDLE, off the
-    server's CPU). Messages on ``conn``: ("metadata", name, dict), ("attach", name, media type,
-    bytes), ("finishing",) (the run is over: leave SCHED_IDLE), ("stop",); it answers "ready"
-    once the file is open and its :class:`WriterReport` at the end."""
-    # Ctrl-C and SIGTERM reach the whole process group: the run brakes to rest on them and is
-    # still recorded; the writer ends on "stop", or when the recorder's process is gone
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.SIG_IGN)
-    if hasattr(signal, "SIGXFSZ"):  # over a file-size limit: an error to handle, not a kill
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    logging.basicConfig(format="%(levelname)s %(name)s: %(message)s")  # the CLI's format
-    placement = WriterPlacement(options.nice, options.idle, options.server_cpu)
-    placement.apply()
-    writer = RecordingWriter(path, streams, options, clock_offset_ns, log_ring)
-    for name, values in metadata.items():
-        writer.sink.metadata(name, dict(values))
-    conn.send("ready")
-    try:
-        while True:
-            if conn.poll(options.poll_s):
-                try:
-                    msg = conn.recv()
-                except EOFError:  # the recorder's process is gone: finish the file
-                    break
-                if msg[0] == "stop":
-                    break
-                if msg[0] == "finishing":
-                    placement.finishing()
-                if msg[0] == "metadata":
-                    writer.drain()
-                    writer.sink.metadata(msg[1], msg[2])
-                elif msg[0] == "attach":
-                    writer.sink.attach(msg[1], msg[2], msg[3], writer.t_ns(
-                        max(writer._t_latest, 0.0)))
-            placement.fill(writer.fullest(), options.catch_up_fill)
-            writer.drain()
-        placement.finishing()
-        writer.drain()
-    finally:
-        report = writer.close()._replace(cpu_s=time.process_time(),
-                                         placement=placement.describe())
-    with contextlib.suppress(BrokenPipeError, OSError):
-        conn.send(report)
