@@ -60,7 +60,7 @@ def _nal_types(data: bytes) -> list[int]:
     return [p[0] for p in parts[1:] if p]
 
 
-def _write(path, n_frames, fps=30.0, split_s=0.0, eyes=2):
+def write_run(path, n_frames, fps=30.0, split_s=0.0, eyes=2):
     """A follower's 4 ms cycles and ``n_frames`` of the test pattern, written in time order as
     the writer drains them."""
     robot = _follower()
@@ -91,7 +91,7 @@ def _write(path, n_frames, fps=30.0, split_s=0.0, eyes=2):
 
 def test_every_frame_of_each_eye_decodes_in_order_at_its_capture_time(tmp_path):
     path = tmp_path / "video.mcap"
-    report, stats, frames, rows = _write(path, 60)
+    report, stats, frames, rows = write_run(path, 60)
     rec = read_recording(path)
     assert rec.complete and stats.frames == 60 and stats.dropped == 0
     for eye in ("left", "right"):
@@ -108,7 +108,7 @@ def test_every_frame_of_each_eye_decodes_in_order_at_its_capture_time(tmp_path):
 
 def test_calibration_and_transforms_place_the_picture(tmp_path):
     path = tmp_path / "video.mcap"
-    _, _, frames, rows = _write(path, 45)
+    _, _, frames, rows = write_run(path, 45)
     rec = read_recording(path)
     cal = {e: [m for _, m in rec.messages[f"/follower/camera/{e}/calibration"]]
            for e in ("left", "right")}
@@ -140,7 +140,7 @@ def test_calibration_and_transforms_place_the_picture(tmp_path):
 def test_the_messages_fit_foxglove_sdk(tmp_path):
     messages = pytest.importorskip("foxglove.messages")
     path = tmp_path / "video.mcap"
-    _write(path, 3)
+    write_run(path, 3)
     rec = read_recording(path)
 
     def ts(m):

@@ -20,7 +20,9 @@
 * ``pieces``: a folder of pieces, each piece's ``path``, ``size_bytes``, ``complete``,
   ``t_first_s`` and ``t_last_s`` (its first and last cycle time, over all robots), ``cycles``
   per robot, ``messages`` and ``cut_reason`` (empty: one file). The figures above are the
-  whole recording's (its gaps include any between pieces).
+  whole recording's (its gaps include any between pieces);
+* ``video``: the camera's video, per eye frames, key frames, fps, size, and the dropped frames
+  and the glass-to-glass latency (:mod:`stereotrack.recording.video_summary`; empty: none).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from stereotrack.recording.reader import Recording
+from stereotrack.recording.video_summary import summarize_video, video_lines
 
 __all__ = ["PieceSummary", "RecordingSummary", "summarize_recording"]
 
@@ -80,6 +83,7 @@ class RecordingSummary:
     alternate_cycles: int = 0
     size_bytes: int = 0
     pieces: list[PieceSummary] = field(default_factory=list)
+    video: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -107,6 +111,7 @@ class RecordingSummary:
             if p["p50"] is not None:
                 lines.append(f"{role} reply latency [us]: p50 {p['p50']:.0f}  p99 "
                              f"{p['p99']:.0f}  max {p['max']:.0f}")
+        lines += video_lines(self.video)
         lines.append("topics:")
         lines += [f"  {t:28s} {n:8d}" for t, n in self.topics.items()]
         if self.pieces:
@@ -175,7 +180,7 @@ def summarize_recording(rec: Recording) -> RecordingSummary:
         {"max": float(err.max()) if err.size else None,
          "rms": float(np.sqrt(np.mean(err * err))) if err.size else None},
         latency, rec.cut_reason, _alternate_cycles(rec), rec.size_bytes,
-        [_piece(p) for p in rec.pieces])
+        [_piece(p) for p in rec.pieces], summarize_video(rec))
 
 
 def _alternate_cycles(rec: Recording) -> int:
