@@ -16,9 +16,10 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["DEFAULT_SPLIT_MB", "DEFAULT_SPLIT_S", "add_alternate_argument",
-           "add_record_argument", "cell_text", "check_extra", "check_target",
+           "add_record_argument", "add_video_record_argument", "cell_text", "check_extra",
+           "check_target",
            "per_run_recording", "record_simulation", "recorder_options", "recording",
-           "report_line"]
+           "report_line", "simulated_video"]
 
 DEFAULT_SPLIT_S = 3600.0
 """``--record DIR``: a new piece after an hour of run time..."""
@@ -49,6 +50,51 @@ def add_record_argument(parser: argparse.ArgumentParser, *, image_hz: float = 0.
     parser.add_argument("--record-image-hz", type=float, default=image_hz, metavar="HZ",
                         help="--record: the follower camera's picture at this rate, rendered "
                         f"by the recorder (CPU-heavy; 0: none; default {image_hz:g})")
+
+
+def add_video_record_argument(parser: argparse.ArgumentParser) -> None:
+    """``--record-video`` and its size and rate (``simulate``: the stereo test pattern)."""
+    parser.add_argument("--record-video", action="store_true",
+                        help="--record: the camera's video too, H.264 per eye (Foxglove's "
+                        "CompressedVideo, with calibration and transforms: docs/recording.md); "
+                        "simulate records a stereo test pattern (frame number and capture time "
+                        "in its pixels)")
+    parser.add_argument("--record-video-size", type=_size, default=(640, 480), metavar="WxH",
+                        help="--record-video: each eye's size (default 640x480)")
+    parser.add_argument("--record-video-fps", type=_fps, default=25.0, metavar="FPS",
+                        help="--record-video: frames per second of run time (default 25)")
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH (640x480), got {text!r}") from None
+    if not (128 <= w <= 4096 and 64 <= h <= 4096 and w % 2 == 0 and h % 2 == 0):
+        raise argparse.ArgumentTypeError(f"expected an even size 128x64 .. 4096x4096, got {text}")
+    return w, h
+
+
+def _fps(text: str) -> float:
+    import math
+
+    try:
+        fps = float(text)
+    except ValueError:
+        fps = math.nan
+    if not (math.isfinite(fps) and 1.0 <= fps <= 120.0):
+        raise argparse.ArgumentTypeError(f"expected 1 .. 120 frames per second, got {text!r}")
+    return fps
+
+
+def simulated_video(args: argparse.Namespace) -> Any:
+    """``--record-video``'s :class:`~stereotrack.recording.simulation.SimulatedVideo` (None:
+    without it)."""
+    from stereotrack.recording.simulation import SimulatedVideo
+
+    if not getattr(args, "record_video", False):
+        return None
+    return SimulatedVideo(args.record_video_size, args.record_video_fps)
 
 
 def add_alternate_argument(parser: argparse.ArgumentParser) -> None:
@@ -144,7 +190,7 @@ def record_simulation(args: argparse.Namespace, result: Any, summary: Any,
 
     check_target(args)
     report = write_simulation(args.record, result, cell, summary=summary,
-                              options=recorder_options(args))
+                              options=recorder_options(args), video=simulated_video(args))
     print(report_line(report, args.record), file=sys.stderr)
 
 

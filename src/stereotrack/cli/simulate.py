@@ -8,7 +8,11 @@ import sys
 from pathlib import Path
 
 from stereotrack.cli.arguments import output_dir, seed, tcp_port
-from stereotrack.cli.record_option import add_record_argument, record_simulation
+from stereotrack.cli.record_option import (
+    add_record_argument,
+    add_video_record_argument,
+    record_simulation,
+)
 from stereotrack.cli.robot_arguments import add_robot_arguments
 
 __all__ = ["add_sim_arguments", "cell_from_args", "config_from_args", "register"]
@@ -92,6 +96,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
     p.add_argument("--view-seconds", type=float, default=None, help=argparse.SUPPRESS)
     add_record_argument(p, image_hz=2.0)
+    add_video_record_argument(p)
     p.set_defaults(func=run)
 
 

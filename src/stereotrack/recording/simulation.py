@@ -5,9 +5,13 @@ Sample k (t_k = k T, k = 0..K) is one ``/follower/cycle`` message (q_k, the comm
 the commanded speed, the controller's status and task error, the angle error against the true
 target, the clearance where sampled; the last sample has no command), one ``/leader/cycle``
 (the leader's joints, when simulated) and one ``/target`` (true, and measured for k < K); the
-link transforms and the camera image at their rates. The configuration and the run's summary
-(:func:`stereotrack.sim.summarize`) go in as metadata, so that the replay
-(:mod:`stereotrack.recording.replay`) can rebuild the result and recompute its summary.
+link transforms and the camera image at their rates; with ``video`` (``simulate --record-video``)
+the camera's video: the stereo test pattern (:mod:`stereotrack.recording.test_pattern`) at
+``video.fps`` of run time, each frame after the cycle of its capture time, through the same
+encoding and messages as a cell's camera (:mod:`stereotrack.recording.video_recording`). The
+configuration and the run's summary (:func:`stereotrack.sim.summarize`) go in as metadata, so
+that the replay (:mod:`stereotrack.recording.replay`) can rebuild the result and recompute its
+summary.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +29,23 @@ from stereotrack.recording.cycle_record import CycleLayout, finite_or_none
 from stereotrack.recording.recorder import robots_metadata, run_metadata
 from stereotrack.recording.writer import RecorderOptions, RecordingWriter, StreamSpec, WriterReport
 
-__all__ = ["write_simulation"]
+__all__ = ["SimulatedVideo", "write_simulation"]
+
+
+@dataclass(frozen=True)
+class SimulatedVideo:
+    """The video a simulator run records: the test pattern at ``fps``, ``eyes`` of
+    ``size_px``, from the cell file's default intrinsics ``baseline_m`` apart."""
+
+    size_px: tuple[int, int] = (640, 480)
+    fps: float = 25.0
+    eyes: int = 2
+    baseline_m: float = 0.065
 
 
 def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: Any = None, *,
-                     options: RecorderOptions | None = None, command: str = "simulate"
-                     ) -> WriterReport:
+                     options: RecorderOptions | None = None, command: str = "simulate",
+                     video: SimulatedVideo | None = None) -> WriterReport:
     """Write ``result`` (a SimResult of ``cell``; None: the scenario's paper cell, as
     :func:`~stereotrack.sim.simulate` takes it) and its ``summary`` (None: summarize it) to
     ``path``."""
@@ -49,7 +64,9 @@ def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: A
     n = result.q_rad.shape[1]
     with_leader = result.q_leader_rad is not None
     streams = [StreamSpec("follower", n, None, cell.follower.model,
-                          cell.follower.T_world_base.copy(), target=True, rsi=False)]
+                          cell.follower.T_world_base.copy(), target=True, rsi=False,
+                          camera_frame=str(cell.follower.model.frames[
+                              cell.follower._frame_id].name))]
     if with_leader:
         streams.append(StreamSpec("leader", result.q_leader_rad.shape[1], None,
                                   cell.leader.model, cell.leader.T_world_base.copy(),
@@ -74,6 +91,7 @@ def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: A
         writer.sink.metadata(name, values)
     Lf = CycleLayout(n)
     clearance = result.clearance_m
+    camera = None if video is None else _camera(writer, video, float(result.t_s[0]))
     for k in range(K + 1):
         row = np.full(Lf.width, math.nan)
         row[Lf.T_S], row[Lf.IPOC] = result.t_s[k], k
@@ -96,4 +114,38 @@ def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: A
             lrow[Ll.Q_MEASURED] = result.q_leader_rad[k]
             writer.take("leader", lrow[None, :])
         writer.take("follower", row[None, :], [extra])
+        if camera is not None:
+            camera.up_to(float(result.t_s[k]))
+    if camera is not None:
+        camera.close()
     return writer.close()
+
+
+class _Camera:
+    """The test pattern's frames into the writer, up to a run time."""
+
+    def __init__(self, recording: Any, pattern: Any, fps: float, t0_s: float,
+                 writer: RecordingWriter) -> None:
+        self.recording, self.pattern, self.fps, self.t0_s = recording, pattern, fps, t0_s
+        self.writer = writer
+        self.seq = 1
+
+    def up_to(self, t_s: float) -> None:
+        while (t := self.t0_s + (self.seq - 1) / self.fps) <= t_s:
+            self.recording.add(self.pattern.frame(self.seq, t))
+            self.seq += 1
+        self.writer.video.drain()
+
+    def close(self) -> None:
+        self.recording.close()
+
+
+def _camera(writer: RecordingWriter, video: SimulatedVideo, t0_s: float) -> _Camera:
+    from stereotrack.calibration.marker import CameraIntrinsics
+    from stereotrack.recording.test_pattern import TestPattern
+    from stereotrack.recording.video_calibration import eyes_from_intrinsics
+    from stereotrack.recording.video_recording import VideoRecording
+
+    eyes = eyes_from_intrinsics(CameraIntrinsics(), video.size_px, video.eyes, video.baseline_m)
+    recording = VideoRecording(writer.video.receive, eyes, video.fps, threaded=False)
+    return _Camera(recording, TestPattern(video.size_px, video.eyes), video.fps, t0_s, writer)

@@ -113,7 +113,7 @@ class RecordingSummary:
                              f"{p['p99']:.0f}  max {p['max']:.0f}")
         lines += video_lines(self.video)
         lines.append("topics:")
-        lines += [f"  {t:28s} {n:8d}" for t, n in self.topics.items()]
+        lines += [f"  {t:36s} {n:8d}" for t, n in self.topics.items()]
         if self.pieces:
             t0 = min((p.t_first_s for p in self.pieces if p.t_first_s is not None), default=0.0)
             lines.append(f"pieces: {len(self.pieces)}, {self.size_bytes / 1e6:.2f} MB (t from "
