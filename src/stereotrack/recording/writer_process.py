@@ -46,7 +46,7 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
     for name, values in metadata.items():
         writer.sink.metadata(name, dict(values))
     conn.send("ready")
-    next_drain = time.monotonic()
+    next_drain = time.monotonic() + options.poll_s
     try:
         while True:
             ready = wait([conn] if video is None else [conn, video],
