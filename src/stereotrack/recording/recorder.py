@@ -246,6 +246,15 @@ class Recorder:
         self.video = VideoRecording(self._video_conn.send, eyes, fps, **options)
         return self.video
 
+    @property
+    def video_pipe(self) -> Any:
+        """The write end of the writer's video pipe (None: not started), for a
+        :class:`~stereotrack.recording.video_recording.VideoRecording` in another process (the
+        video pipeline's: ``VideoRecording(pipe.send, eyes, fps)`` there keeps the encoding
+        off this process's interpreter lock); give it to one process only, and close
+        that recording before :meth:`close`."""
+        return self._video_conn
+
     def stored_rows(self) -> dict[str, int]:
         """Each stream's rows (cycles) in the file's complete chunks, as the writer reports them
         after each flush (every ``poll_s``)."""
