@@ -62,7 +62,8 @@ def test_the_chain_through_a_bad_link(secure):
     # (its sequence numbers; ours are the unit tests'); bad messages counted
     cell = d["dropped_messages"]["cell"]
     assert cell["stale"] > (20 if secure else 50)  # QUIC's congestion control paces the flood
-    assert d["relay"]["duplicated"]["up"] > 0
+    up = d["relay"]["delivered"]["up"]
+    assert d["relay"]["duplicated"]["up"] > 0 or up < 300, d["relay"]  # 2 %: >= 1 of 300 at 99.8 %
     assert sp["applied"] <= sp["accepted"] <= sp["received"]
     assert 1 <= cell["malformed"] <= 5 and 1 <= cell["foreign"] <= 5
     # the follower kept pointing throughout

@@ -8,22 +8,26 @@ import time
 from stereotrack.rsi.timing.cpu_usage import cpu_usage, snapshot
 
 
-def _spin(seconds: float) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
+def _spin_cpu(cpu_s: float) -> None:
+    """Spin until this process has had ``cpu_s`` of CPU (however long a loaded machine takes)."""
+    end = time.process_time() + cpu_s
+    while time.process_time() < end:
         pass
 
 
-def test_a_spinning_process_is_one_core_and_a_sleeping_one_almost_none():
+def test_a_spinning_process_is_its_cpu_time_and_a_sleeping_one_almost_none():
     pids = {"me": os.getpid()}
-    a = snapshot(pids)
-    _spin(0.3)
-    b = snapshot(pids)
+    cpu0, a = time.process_time(), snapshot(pids)
+    _spin_cpu(0.3)
+    b, cpu1 = snapshot(pids), time.process_time()
     time.sleep(0.3)
     c = snapshot(pids)
     spinning = cpu_usage(a, b)
     sleeping = cpu_usage(b, c)
-    assert 0.5 < spinning["me_core_fraction"] <= 1.05  # a loaded machine may take some of it
+    # schedstat's CPU time equals the kernel's own count for this process (its ticks: 10 ms)
+    got_s = b.process_cpu_s["me"] - a.process_cpu_s["me"]
+    assert abs(got_s - (cpu1 - cpu0)) < 0.03, (got_s, cpu1 - cpu0)
+    assert 0.0 < spinning["me_core_fraction"] <= 1.05
     assert sleeping["me_core_fraction"] < 0.05
     assert 0.0 <= spinning["cpu_busy_fraction"] <= 1.0
     assert 0.0 <= spinning["cpu_steal_fraction"] <= 1.0

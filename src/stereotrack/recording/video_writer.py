@@ -72,8 +72,10 @@ class VideoWriter:
 
     # -- in -------------------------------------------------------------------------------------
     def rows(self, rows: np.ndarray) -> None:
-        """The follower's rows (before they are written): their times and measured joints."""
-        if not self.active or rows.shape[0] == 0:
+        """The follower's rows (before they are written): their times and measured joints,
+        kept from the start (the video may begin after cycles already in: its first frames
+        still find their joints)."""
+        if self._camera is None or rows.shape[0] == 0:
             return
         L = self.writer.layouts["follower"]
         self._t.append(rows[:, L.T_S].copy())
