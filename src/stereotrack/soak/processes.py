@@ -33,6 +33,9 @@ __all__ = ["ControllerRun", "SoakCell"]
 log = logging.getLogger(__name__)
 
 _START_TIMEOUT_S = 120.0
+_START_LIMIT_S = 900.0
+"""A process that is alive is waited for this long to say it is ready (a fresh install's first
+run compiles the fast control cycle first: a minute, several on a loaded machine)."""
 LINK_DELAY_S = 0.02
 LINK_JITTER_S = 0.005
 ROLES = ("follower", "leader")
@@ -104,7 +107,7 @@ class SoakCell:
         proc.start()
         child.close()
         self._procs["cell"], self._pipes["cell"] = proc, parent
-        if not parent.poll(_START_TIMEOUT_S) or parent.recv()[0] != "ready":
+        if _ready(parent, proc) != "ready":
             raise StereotrackError("the soak's cell server did not start")
         self.relay = LinkEmulator(("127.0.0.1", self.zenoh_port), self.link_settings,
                                   rt_priority=RT_PRIORITY).start()
@@ -132,7 +135,7 @@ class SoakCell:
                                       stop, phase, self._epoch_s))
         proc.start()
         child.close()
-        if not parent.poll(_START_TIMEOUT_S) or parent.recv() != "ready":
+        if _ready(parent, proc) != "ready":
             raise StereotrackError(f"the soak's {role} controller did not start")
         run = ControllerRun(role, proc.pid, time.perf_counter())
         with self._lock:
@@ -287,3 +290,19 @@ class SoakCell:
             if self.relay is not None:
                 self.relay.close()
         return last
+
+
+def _ready(pipe: Any, proc: Any) -> Any:
+    """What a starting process first says (``"ready"`` or ``("ready", ...)``: its first item),
+    waited for while it is alive, up to :data:`_START_LIMIT_S`; None if it ended or was silent."""
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < _START_LIMIT_S:
+        if pipe.poll(1.0):
+            try:
+                said = pipe.recv()
+            except EOFError:
+                return None
+            return said[0] if isinstance(said, tuple) else said
+        if not proc.is_alive():
+            return None
+    return None
