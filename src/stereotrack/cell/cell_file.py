@@ -21,11 +21,15 @@ command runs on it when no file is given. Per robot (``[follower]``, ``[leader]`
     timeout_packets, precision                       the context's Timeout and Precision
 
 ``[follower.camera]``: ``frame`` (a frame of the model), or ``link`` with ``xyz_m`` and
-``rpy_deg`` (a hand-eye transform link -> camera). ``[leader.target]``: ``point_m`` in the
+``rpy_deg`` (a hand-eye transform link -> camera), ``level``, ``fps`` (the video's frame rate);
+``[follower.camera.stereo]`` (``baseline_m``; optional ``[follower.camera.stereo.right]``, the
+right eye's intrinsics where they differ from the left's: :mod:`stereotrack.cell.camera_keys`;
+without it the camera is mono). ``[leader.target]``: ``point_m`` in the
 leader's tool0 frame. Optional, for ``stereotrack cell calibrate``
 (:mod:`stereotrack.calibration.marker`, defaults there): ``[follower.camera.intrinsics]``
 (``width_px``, ``height_px``, ``fx_px``, ``fy_px``, ``cx_px``, ``cy_px``, ``distortion`` = k1 k2
-p1 p2 k3, ``roll_deg`` of the sensor about the view axis) and ``[leader.marker]`` (the ArUco
+p1 p2 k3, ``roll_deg`` of the sensor about the view axis; ``width_px`` x ``height_px`` is also the
+video's resolution) and ``[leader.marker]`` (the ArUco
 ``dictionary``, ``id``, ``size_m``, its pose ``xyz_m``, ``rpy_deg`` in the leader's tool0).
 ``[operator]``: ``input`` (gamepad, keyboard; scripted: no operator, refused on the real cell
 by :func:`stereotrack.cell.operator_input.require_human_input`),
@@ -57,6 +61,7 @@ from typing import Any
 import numpy as np
 
 from stereotrack.calibration.marker import ARUCO_DICTIONARIES, CameraIntrinsics, MarkerSpec
+from stereotrack.cell.camera_keys import StereoSpec, read_intrinsics, read_stereo
 from stereotrack.cell.plausibility import check_models, check_units
 from stereotrack.cell.toml_checks import Problem, TomlLines, TomlReader, problem_line
 from stereotrack.errors import StereotrackError
@@ -111,6 +116,8 @@ class CameraSpec:
     level: bool = True
     """Keep the picture level (world up is image up, the sensor's ``roll_deg`` counted) with
     the null-space roll lock; False leaves the roll free, as the paper's controller does."""
+    fps: float = 30.0
+    """The video's frame rate (a camera source's)."""
 
     def T_link_camera(self) -> np.ndarray | None:
         """The hand-eye transform (None: a named frame)."""
@@ -205,6 +212,8 @@ class CellFile:
     """Doubtful values (:mod:`stereotrack.cell.plausibility`), with their keys and lines."""
     remote: RemoteSpec = RemoteSpec()
     """The remote link's keys ([remote])."""
+    stereo: StereoSpec | None = None
+    """The stereo rig ([follower.camera.stereo]; None: a mono camera, ``intrinsics`` its eye)."""
 
     def follower_robot(self) -> Any:
         """The follower (its base placed, its camera frame): a :class:`~stereotrack.robot.Robot`."""
@@ -313,8 +322,8 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     follower = _robot(r, data, "follower", _FOLLOWER)
     leader = _robot(r, data, "leader", _LEADER)
     cam = r.table(data.get("follower", {}) if isinstance(data.get("follower"), dict) else {},
-                  "follower.camera", {"frame", "link", "xyz_m", "rpy_deg", "intrinsics", "level"},
-                  required=False)
+                  "follower.camera", {"frame", "link", "xyz_m", "rpy_deg", "intrinsics", "level",
+                                      "fps", "stereo"}, required=False)
     link = r.text(cam, "follower.camera.link", None)
     frame = r.text(cam, "follower.camera.frame", None if link else "tool0")
     if link is not None and frame is not None:
@@ -325,8 +334,10 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     camera = CameraSpec(frame if link is None else None, link,
                         r.vector(cam, "follower.camera.xyz_m", (0.0, 0.0, 0.0)),  # type: ignore[arg-type]
                         r.vector(cam, "follower.camera.rpy_deg", (0.0, 0.0, 0.0)),  # type: ignore[arg-type]
-                        r.flag(cam, "follower.camera.level", True))
-    intrinsics = _intrinsics(r, cam)
+                        r.flag(cam, "follower.camera.level", True),
+                        r.number(cam, "follower.camera.fps", 30.0, 0.0, 240.0, lo_open=True))
+    intrinsics = read_intrinsics(r, cam)
+    stereo = read_stereo(r, cam, intrinsics)
     leader_table = data.get("leader", {}) if isinstance(data.get("leader"), dict) else {}
     marker = _marker(r, leader_table)
     tgt = r.table(leader_table, "leader.target", {"point_m"}, required=False)
@@ -353,7 +364,7 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     collision, collision_source = _collision(r, data, base_dir)
     cell = CellFile(name, source, follower, leader, camera, point, operator,  # type: ignore[arg-type]
                     collision, collision_source, description, base_dir, marker, intrinsics,
-                    remote=_remote(r, data, base_dir))
+                    remote=_remote(r, data, base_dir), stereo=stereo)
     check_units(r, cell)
     if not r.problems:
         check_models(r, cell)
@@ -383,24 +394,6 @@ def _remote(r: TomlReader, data: dict, base_dir: Path | None) -> RemoteSpec:
                                     f"got {revoked!r}")
         revoked = []
     return RemoteSpec(path, tuple(revoked))
-
-
-def _intrinsics(r: TomlReader, cam: dict) -> CameraIntrinsics:
-    key = "follower.camera.intrinsics"
-    t = r.table(cam, key, set(CameraIntrinsics.__dataclass_fields__), required=False)
-    d = CameraIntrinsics()
-    width = r.integer(t, f"{key}.width_px", d.width_px, 8, 8192)
-    height = r.integer(t, f"{key}.height_px", d.height_px, 8, 8192)
-    if t and ("width_px" in t or "height_px" in t) and not ({"fx_px", "cx_px"} <= t.keys()):
-        r.problem(key, "expected fx_px, fy_px, cx_px, cy_px with another image size")
-    return CameraIntrinsics(
-        width, height,
-        r.number(t, f"{key}.fx_px", d.fx_px, 0.0, 1e5, lo_open=True),
-        r.number(t, f"{key}.fy_px", d.fy_px, 0.0, 1e5, lo_open=True),
-        r.number(t, f"{key}.cx_px", d.cx_px, -1.0, float(width)),
-        r.number(t, f"{key}.cy_px", d.cy_px, -1.0, float(height)),
-        r.vector(t, f"{key}.distortion", d.distortion, 5),  # type: ignore[arg-type]
-        r.number(t, f"{key}.roll_deg", d.roll_deg, -360.0, 360.0))
 
 
 def _marker(r: TomlReader, leader_table: dict) -> MarkerSpec:
