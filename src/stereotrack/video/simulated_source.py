@@ -25,6 +25,7 @@ seconds; ``wait_ready``). A worker that dies ends the source (``read`` returns N
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import multiprocessing as mp
@@ -205,10 +206,8 @@ class SimulatedSource:
 
     def _stop_workers(self) -> None:
         for _, conn, _ in self._workers:
-            try:
+            with contextlib.suppress(OSError, ValueError):
                 conn.send(None)
-            except (OSError, ValueError):
-                pass
         self._views.clear()  # the arrays over the shared memory go before it closes
         for proc, conn, shm in self._workers:
             proc.join(5.0)
