@@ -127,3 +127,11 @@ def cell_text_without_stereo():
     text = (resources.files("stereotrack.cell") / "cells" / "paper_lab.toml").read_text()
     return text.replace("[follower.camera.stereo]", "[follower.camera.unused]").replace(
         "baseline_m = 0.12", "").replace("[follower.camera.unused]", "")
+
+
+def test_closed_before_its_first_frame_it_stops_at_once(cell):
+    src = SimulatedSource(cell, size_px=(160, 120))
+    procs = [w[0] for w in src._workers]
+    src.close()
+    assert not any(p.is_alive() for p in procs)
+    assert src.read(0.1) is None and src.stats.ended

@@ -179,6 +179,7 @@ class SimulatedSource:
         self._workers: list[tuple[Any, Any, SharedMemory]] = []
         self._views: list[np.ndarray] = []
         self._ready = False
+        self._closing = False
         self.cpu_s_per_frame = 0.0
         """The last frame's render CPU, all eyes (seconds)."""
         if processes:
@@ -222,6 +223,8 @@ class SimulatedSource:
     def _answer(self, conn: Any, proc: Any, timeout_s: float) -> tuple[str, Any]:
         deadline = time.monotonic() + timeout_s
         while not conn.poll(0.1):
+            if self._closing:
+                return "error", "closed"
             if not proc.is_alive():
                 return "error", f"the eye's process ended (exit code {proc.exitcode})"
             if time.monotonic() > deadline:
@@ -246,7 +249,8 @@ class SimulatedSource:
                 for proc, conn, _ in self._workers:
                     kind, what = self._answer(conn, proc, self._timeout_s)
                     if kind != "ready":
-                        log.error("simulated camera: %s", what)
+                        if not self._closing:
+                            log.error("simulated camera: %s", what)
                         return END
             else:
                 self._scenes = [_EyeScene(self._cell, e, self._meshes) for e in self.rig.eyes]
@@ -282,6 +286,7 @@ class SimulatedSource:
         return self._loop.read(timeout_s)
 
     def close(self) -> None:
+        self._closing = True  # a wait for the eyes' processes gives up at once
         self._loop.close(timeout_s=10.0)
 
     def __enter__(self) -> SimulatedSource:
