@@ -1,0 +1,126 @@
+"""The project's sample parts, made by code: a gently curved panel and a 90-degree pipe elbow.
+
+* Panel (a paint shop's): 1.0 m x 0.7 m, z = -u^2/(2 R_u) - v^2/(2 R_v) with R_u = 1.5 m and
+  R_v = 3 m (convex toward +z, the side the normals point to), 41 x 29 vertices.
+* Elbow (offshore piping): a quarter torus, pipe radius r = 0.15 m (DN 300), bend radius
+  R_b = 0.45 m (long radius, 1.5 D), the bend in the part's x-y plane about its origin from
+  the +x axis to the +y axis; open ends; normals outward; 49 x 48 vertices.
+
+Each sample comes with a pose in the cell of the KR 16-2 (metres, degrees, R = Rz Ry Rx) and
+the chart its default patch is painted in (:class:`~stereotrack.tool_path.Chart`): the panel
+from above, the elbow's extrados (the outer side of the bend) from the robot's side.
+:func:`write_samples` writes them as binary PLY into ``stereotrack/meshes`` (shipped as
+package data); :func:`sample_path` finds a shipped file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stereotrack.errors import UnknownNameError
+
+__all__ = ["SAMPLES", "Sample", "elbow_mesh", "panel_mesh", "sample_path", "write_samples"]
+
+MESH_DIR = Path(__file__).resolve().parent / "meshes"
+
+
+@dataclass(frozen=True)
+class Sample:
+    name: str
+    file_name: str
+    pose_xyz_m: tuple[float, float, float]
+    pose_rpy_deg: tuple[float, float, float]
+    chart_centre_part_m: tuple[float, float, float]
+    chart_view_part: tuple[float, float, float]
+    """The direction the tool looks along (toward the part), part frame."""
+    chart_u_part: tuple[float, float, float]
+    """The passes' direction, part frame (orthogonal to the view)."""
+    patch_mm: tuple[float, float]
+    """The default patch: its length along the passes and its width across them."""
+
+
+SAMPLES: dict[str, Sample] = {
+    "panel": Sample("panel", "panel.ply", (1.05, 0.0, 0.65), (0.0, 0.0, 0.0),
+                    (0.0, 0.0, 0.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (500.0, 300.0)),
+    "elbow": Sample("elbow", "elbow.ply", (1.9, 0.0, 0.9), (0.0, 0.0, 135.0),
+                    (0.6 * math.sqrt(0.5), 0.6 * math.sqrt(0.5), 0.0),
+                    (-math.sqrt(0.5), -math.sqrt(0.5), 0.0),
+                    (-math.sqrt(0.5), math.sqrt(0.5), 0.0), (350.0, 140.0)),
+}
+
+
+def _grid_faces(nu: int, nv: int, wrap_v: bool) -> np.ndarray:
+    """Two triangles per grid cell of an nu x nv vertex grid (index u * nv + v), wound so
+    that the normal is along d/du x d/dv."""
+    faces = []
+    cols = nv if wrap_v else nv - 1
+    for i in range(nu - 1):
+        for j in range(cols):
+            j1 = (j + 1) % nv
+            a, b, c, d = i * nv + j, (i + 1) * nv + j, (i + 1) * nv + j1, i * nv + j1
+            faces.append((a, b, c))
+            faces.append((a, c, d))
+    return np.array(faces, dtype=np.int64)
+
+
+def panel_mesh(length_m: float = 1.0, width_m: float = 0.7, radius_u_m: float = 1.5,
+               radius_v_m: float = 3.0, nu: int = 41, nv: int = 29
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) m, faces (m, 3)) of the curved panel, normals toward +z."""
+    u, v = np.meshgrid(np.linspace(-length_m / 2, length_m / 2, nu),
+                       np.linspace(-width_m / 2, width_m / 2, nv), indexing="ij")
+    z = -u**2 / (2 * radius_u_m) - v**2 / (2 * radius_v_m)
+    return np.column_stack([u.ravel(), v.ravel(), z.ravel()]), _grid_faces(nu, nv, False)
+
+
+def elbow_mesh(pipe_radius_m: float = 0.15, bend_radius_m: float = 0.45, n_bend: int = 49,
+               n_around: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of the quarter-torus elbow, normals outward."""
+    phi, theta = np.meshgrid(np.linspace(0.0, math.pi / 2, n_bend),
+                             np.linspace(0.0, 2 * math.pi, n_around, endpoint=False),
+                             indexing="ij")
+    rho = bend_radius_m + pipe_radius_m * np.cos(theta)
+    V = np.column_stack([(rho * np.cos(phi)).ravel(), (rho * np.sin(phi)).ravel(),
+                         (pipe_radius_m * np.sin(theta)).ravel()])
+    return V, _grid_faces(n_bend, n_around, True)  # d/dphi x d/dtheta: outward
+
+
+def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    header = ("ply\nformat binary_little_endian 1.0\ncomment made by stereotrack.mesh_samples\n"
+              f"element vertex {len(vertices)}\nproperty float x\nproperty float y\n"
+              f"property float z\nelement face {len(faces)}\n"
+              "property list uchar int vertex_indices\nend_header\n")
+    rows = np.empty(len(faces), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    rows["n"] = 3
+    rows["i"] = faces
+    with path.open("wb") as f:
+        f.write(header.encode("ascii"))
+        f.write(np.asarray(vertices, dtype="<f4").tobytes())
+        f.write(rows.tobytes())
+
+
+def write_samples(directory: Path = MESH_DIR) -> list[Path]:
+    """Write panel.ply and elbow.ply into ``directory``; the paths written."""
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, make in (("panel", panel_mesh), ("elbow", elbow_mesh)):
+        path = directory / SAMPLES[name].file_name
+        _write_ply(path, *make())
+        out.append(path)
+    return out
+
+
+def sample_path(name: str) -> Path:
+    """The shipped file of sample ``name`` (panel, elbow)."""
+    if name not in SAMPLES:
+        raise UnknownNameError("sample part", name, list(SAMPLES))
+    return MESH_DIR / SAMPLES[name].file_name
+
+
+if __name__ == "__main__":
+    for written in write_samples():
+        print(written)  # noqa: T201
