@@ -7,8 +7,9 @@
   the +x axis to the +y axis; open ends; normals outward; 49 x 48 vertices.
 
 Each sample comes with a pose in the cell of the KR 16-2 (metres, degrees, R = Rz Ry Rx) and
-the chart its default patch is painted in (:class:`~stereotrack.tool_path.Chart`): the panel
-from above, the elbow's extrados (the outer side of the bend) from the robot's side.
+the chart its default patch is painted in (:class:`~stereotrack.tool_path.Chart`), both from
+above: the panel's middle, and the elbow lying flat along its crown (the pipe's top, convex
+across the pipe, straight across the bend: no concave edges under the tool).
 :func:`write_samples` writes them as binary PLY into ``stereotrack/meshes`` (shipped as
 package data); :func:`sample_path` finds a shipped file.
 """
@@ -41,15 +42,16 @@ class Sample:
     """The passes' direction, part frame (orthogonal to the view)."""
     patch_mm: tuple[float, float]
     """The default patch: its length along the passes and its width across them."""
+    q0_deg: tuple[float, ...] = (0.0, -80.0, 100.0, 0.0, 70.0, 0.0)
+    """KR 16-2 joints to approach the path from (the tool above the part, pointing down)."""
 
 
 SAMPLES: dict[str, Sample] = {
     "panel": Sample("panel", "panel.ply", (1.05, 0.0, 0.65), (0.0, 0.0, 0.0),
                     (0.0, 0.0, 0.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (500.0, 300.0)),
-    "elbow": Sample("elbow", "elbow.ply", (1.9, 0.0, 0.9), (0.0, 0.0, 135.0),
-                    (0.6 * math.sqrt(0.5), 0.6 * math.sqrt(0.5), 0.0),
-                    (-math.sqrt(0.5), -math.sqrt(0.5), 0.0),
-                    (-math.sqrt(0.5), math.sqrt(0.5), 0.0), (350.0, 140.0)),
+    "elbow": Sample("elbow", "elbow.ply", (0.6, 0.0, 0.5), (0.0, 0.0, -45.0),
+                    (0.45 * math.sqrt(0.5), 0.45 * math.sqrt(0.5), 0.15), (0.0, 0.0, -1.0),
+                    (-math.sqrt(0.5), math.sqrt(0.5), 0.0), (300.0, 140.0)),
 }
 
 

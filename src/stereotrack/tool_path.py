@@ -93,6 +93,9 @@ class ToolPath:
     """(N,) bool: the spray is on from this point to the next."""
     arc_m: np.ndarray
     """(N,) arc length from the start."""
+    in_patch: np.ndarray | None = None
+    """(N,) bool: over the patch itself (a raster's passes less the margins); None: where the
+    spray is on."""
 
     @property
     def length_m(self) -> float:
@@ -103,8 +106,15 @@ class ToolPath:
         s = np.clip(s_m, 0.0, self.length_m)
         P = np.column_stack([np.interp(s, self.arc_m, self.points_world_m[:, i])
                              for i in range(3)])
-        i = np.clip(np.searchsorted(self.arc_m, s, side="right") - 1, 0, len(self.arc_m) - 1)
-        return P, self.spray_on[i]
+        return P, self.spray_on[self._index(s)]
+
+    def over_patch(self, s_m: np.ndarray) -> np.ndarray:
+        """(k,) bool: the arc lengths s lie over the patch."""
+        flags = self.spray_on if self.in_patch is None else self.in_patch
+        return flags[self._index(np.clip(s_m, 0.0, self.length_m))]
+
+    def _index(self, s: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.arc_m, s, side="right") - 1, 0, len(self.arc_m) - 1)
 
 
 def _positive(name: str, value: float) -> float:
@@ -149,17 +159,19 @@ def cast_onto(surface: MeshSurface, origins_m: np.ndarray, direction: np.ndarray
     return out
 
 
-def _resample(points: np.ndarray, spray: np.ndarray, step_m: float) -> ToolPath:
+def _resample(points: np.ndarray, spray: np.ndarray, step_m: float,
+              in_patch: np.ndarray | None = None) -> ToolPath:
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     keep = np.concatenate([[True], seg > 1e-9])
     points, spray = points[keep], spray[keep]
+    patch = None if in_patch is None else in_patch[keep]
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     if arc[-1] <= 0:
         raise InvalidInputError("tool path", "a path of non-zero length", "all points equal")
-    coarse = ToolPath(points, spray, arc)
+    coarse = ToolPath(points, spray, arc, patch)
     s = np.linspace(0.0, arc[-1], max(int(math.ceil(arc[-1] / step_m)), 1) + 1)
     P, on = coarse.at(s)
-    return ToolPath(P, on, s)
+    return ToolPath(P, on, s, None if patch is None else coarse.over_patch(s))
 
 
 def raster_path(surface: MeshSurface, chart: Chart, length_m: float, width_m: float,
@@ -194,7 +206,8 @@ def raster_path(surface: MeshSurface, chart: Chart, length_m: float, width_m: fl
         raise InvalidInputError("patch", "a patch whose passes, margin and turnarounds lie on "
                                 "the part", f"{int(missed.sum())} of {len(uv_all)} path points "
                                 f"off it (first at u, v = {uv_all[missed][0].round(3).tolist()} m)")
-    return _resample(hits, np.concatenate(on), step_m)
+    spray = np.concatenate(on)
+    return _resample(hits, spray, step_m, spray & (np.abs(uv_all[:, 0]) <= length_m / 2))
 
 
 def path_from_csv(surface: MeshSurface, path: Path | str, step_m: float = 0.002) -> ToolPath:

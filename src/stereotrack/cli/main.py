@@ -39,6 +39,7 @@ COMMANDS: tuple[str, ...] = (
     "station",
     "robot-urdf",
     "soak",
+    "surface",
 )
 """Command modules, in the order ``--help`` lists them."""
 
@@ -104,7 +105,8 @@ def _run(argv: Sequence[str] | None) -> int:
 
     install(logging.INFO if args.verbose else logging.WARNING)  # repeated warnings collapsed
 
-    command = " ".join(filter(None, (args.command, getattr(args, "rsi_command", None))))
+    command = " ".join(filter(None, (args.command, getattr(args, "rsi_command", None),
+                                    getattr(args, "surface_command", None))))
     try:
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe raises here, inside the handler, not at exit
