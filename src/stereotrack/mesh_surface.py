@@ -19,6 +19,14 @@ defines for a sphere or a cylinder:
 Each triangle's winding must agree with its neighbours' (no directed edge twice): the side the
 normals point to is "outside". The mesh need not be closed (a panel, a pipe without its ends).
 
+The field is continuous, not its derivative: dd/dx has rank 2 over a face, 1 over an edge's
+wedge and 0 over a vertex's cone (where the closest point rests on the edge or the vertex). At
+a stand-off s above a convex mesh whose facets turn by an angle a, the wedges are s a wide,
+against a facet's width L: with s a > L (the elbow's 7.5 deg facets at 0.25 m) the normal
+turns mostly over the wedges, and it differs from the true surface's normal at x by up to
+about s a / (2 rho) (1 deg for a sphere of 0.35 m in 22 mm facets at 0.2 m). Keep facets
+small against the stand-off times their angle.
+
 Degenerate cases: beyond a mesh's open border the closest point is on the border and s's sign
 follows the blended normal there; behind a concave edge the closest point jumps from one face
 to the other across the bisecting plane, and with it the normal, by about s L / rho^2 (L the
