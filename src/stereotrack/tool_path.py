@@ -17,7 +17,7 @@ The spacing is the chart's, i.e. the surface's where the surface faces the view;
 turns away by an angle a the passes lie spacing/cos(a) apart on the surface.
 
 A CSV path: rows ``x_mm, y_mm, z_mm[, spray]`` in the part frame (a header line is skipped),
-each point moved to the closest surface point, then resampled the same way.
+the polyline resampled every ``step_m`` and each point moved to the closest surface point.
 
 Errors (InvalidInputError): spacing, step, sizes not finite and > 0, a margin < 0, a chart
 point whose ray misses the part (the patch, its margin or a turnaround off the part), a CSV
@@ -231,8 +231,10 @@ def path_from_csv(surface: MeshSurface, path: Path | str, step_m: float = 0.002)
     data = np.asarray(rows)
     T = surface.T_world_part
     P = data[:, :3] * 1e-3 @ T[:3, :3].T + T[:3, 3]
-    feet = np.array([surface.closest_point(p)[0] for p in P])
-    return _resample(feet, data[:, 3] != 0, _positive("path step", step_m))
+    step_m = _positive("path step", step_m)
+    dense = _resample(P, data[:, 3] != 0, step_m)  # chords first, then onto the surface
+    feet = np.array([surface.closest_point(p)[0] for p in dense.points_world_m])
+    return _resample(feet, dense.spray_on, step_m)
 
 
 def patch_vertices(surface: MeshSurface, chart: Chart, length_m: float, width_m: float
