@@ -146,3 +146,12 @@ def test_bad_meshes_are_refused(tmp_path) -> None:
         MeshSurface(ICO.vertices, flipped)
     with pytest.raises(st.InvalidInputError, match="pose"):
         MeshSurface(ICO.vertices, ICO.faces, np.full((4, 4), np.nan))
+
+
+def test_shipped_samples_read_without_trimesh_as_with_it() -> None:
+    from stereotrack.mesh_samples import load_sample
+
+    for name in SAMPLES:
+        own, other = load_sample(name), load_mesh(sample_path(name))
+        assert own.faces.shape == other.faces.shape
+        assert own.vertices_m == pytest.approx(other.vertices_m)

@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 
 import stereotrack as st
-from stereotrack.mesh_samples import SAMPLES, sample_path
-from stereotrack.mesh_surface import load_mesh
+from stereotrack.mesh_samples import SAMPLES, load_sample
 from stereotrack.rsi.pc.factory import T_from_xyz_rpy
 from stereotrack.tool_path import Chart, patch_vertices, path_from_csv, raster_path
 
 SAMPLE = SAMPLES["panel"]
-PANEL = load_mesh(sample_path("panel"), T_from_xyz_rpy(SAMPLE.pose_xyz_m, SAMPLE.pose_rpy_deg))
+PANEL = load_sample("panel", T_from_xyz_rpy(SAMPLE.pose_xyz_m, SAMPLE.pose_rpy_deg))
 CHART = Chart.in_part(PANEL, SAMPLE.chart_centre_part_m, SAMPLE.chart_view_part,
                       SAMPLE.chart_u_part, 30.0)
 
@@ -48,7 +47,7 @@ def test_path_from_csv_lies_on_the_surface(tmp_path) -> None:
 
 def test_bad_paths_are_refused(tmp_path) -> None:
     with pytest.raises(st.InvalidInputError, match="off it"):
-        raster_path(PANEL, CHART, 1.0, 0.2, 0.05)
+        raster_path(PANEL, CHART, 1.0, 0.05, 0.05)
     for spacing in (0.0, -1.0, float("nan")):
         with pytest.raises(st.InvalidInputError, match="spacing"):
             raster_path(PANEL, CHART, 0.2, 0.1, spacing)

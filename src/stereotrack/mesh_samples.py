@@ -11,7 +11,8 @@ the chart its default patch is painted in (:class:`~stereotrack.tool_path.Chart`
 above: the panel's middle, and the elbow lying flat along its crown (the pipe's top, convex
 across the pipe, straight across the bend: no concave edges under the tool).
 :func:`write_samples` writes them as binary PLY into ``stereotrack/meshes`` (shipped as
-package data); :func:`sample_path` finds a shipped file.
+package data); :func:`sample_path` finds a shipped file, :func:`load_sample` reads one (the
+PLY this module writes, without trimesh).
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from stereotrack.errors import UnknownNameError
+from stereotrack.errors import InvalidInputError, UnknownNameError
+from stereotrack.mesh_surface import MeshSurface
 
-__all__ = ["SAMPLES", "Sample", "elbow_mesh", "panel_mesh", "sample_path", "write_samples"]
+__all__ = ["SAMPLES", "Sample", "elbow_mesh", "load_sample", "panel_mesh", "read_sample_ply",
+           "sample_path", "write_samples"]
 
 MESH_DIR = Path(__file__).resolve().parent / "meshes"
 
@@ -114,6 +117,28 @@ def write_samples(directory: Path = MESH_DIR) -> list[Path]:
         _write_ply(path, *make())
         out.append(path)
     return out
+
+
+def read_sample_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a PLY written by :func:`write_samples` (that layout only)."""
+    data = path.read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").split("\n")
+    counts = {w[1]: int(w[2]) for w in (line.split() for line in header)
+              if len(w) == 3 and w[0] == "element"}
+    if "made by stereotrack.mesh_samples" not in data[:end].decode("ascii"):
+        raise InvalidInputError("sample mesh", "a PLY written by stereotrack.mesh_samples",
+                                str(path))
+    nv, nf = counts["vertex"], counts["face"]
+    V = np.frombuffer(data, dtype="<f4", count=3 * nv, offset=end).reshape(nv, 3)
+    rows = np.frombuffer(data, dtype=[("n", "u1"), ("i", "<i4", (3,))], count=nf,
+                         offset=end + 12 * nv)
+    return V.astype(float), rows["i"].astype(np.int64)
+
+
+def load_sample(name: str, T_world_part: np.ndarray | None = None) -> MeshSurface:
+    """The shipped sample ``name`` as a surface placed by T_world_part."""
+    return MeshSurface(*read_sample_ply(sample_path(name)), T_world_part, name=f"{name}.ply")
 
 
 def sample_path(name: str) -> Path:

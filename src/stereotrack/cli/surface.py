@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
     from stereotrack.deposition import SprayCone
     from stereotrack.errors import InvalidInputError
-    from stereotrack.mesh_samples import SAMPLES, sample_path
+    from stereotrack.mesh_samples import SAMPLES, load_sample, sample_path
     from stereotrack.mesh_surface import load_mesh
     from stereotrack.robot import load_robot
     from stereotrack.rsi.pc.factory import T_from_xyz_rpy
@@ -96,8 +96,12 @@ def run(args: argparse.Namespace) -> int:
     if not all(math.isfinite(v) for v in pose):
         raise InvalidInputError("--pose", "six finite numbers", f"{list(pose)}")
     T = T_from_xyz_rpy(tuple(pose[:3]), tuple(pose[3:]))
-    mesh_file = args.mesh if args.mesh is not None else sample_path(sample.name)
-    surface = load_mesh(mesh_file, T, 1e-3 if args.mesh_units == "mm" else 1.0)
+    if sample is None:
+        mesh_file = args.mesh
+        surface = load_mesh(mesh_file, T, 1e-3 if args.mesh_units == "mm" else 1.0)
+    else:
+        mesh_file = sample_path(sample.name)
+        surface = load_sample(sample.name, T)
     if sample is not None:
         chart = Chart.in_part(surface, sample.chart_centre_part_m, sample.chart_view_part,
                               sample.chart_u_part, args.direction_deg)

@@ -1,0 +1,53 @@
+"""``stereotrack surface run``: the JSON's keys, a small simulated run that converges (normal
+and stand-off errors small after the approach), bad input with one clear line."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from stereotrack.cli.main import main
+
+SMALL = ["surface", "run", "--simulate", "--patch-mm", "100", "60", "--spacing-mm", "60",
+         "--speed-mm-s", "200", "--json"]
+KEYS = {"normal_error_deg", "standoff_error_mm", "speed_error_pct", "coverage", "cycle_us",
+        "path_length_m", "duration_s", "over_patch", "clamped_cycles", "cycles_per_s"}
+
+
+def test_small_run_on_the_panel_converges(capsys) -> None:
+    assert main(SMALL) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert KEYS <= set(out)
+    for key in ("normal_error_deg", "standoff_error_mm", "speed_error_pct"):
+        assert set(out[key]) == {"max", "rms"}
+    assert set(out["coverage"]) == {"min", "max", "std"}
+    assert set(out["cycle_us"]) == {"median", "p99"}
+    assert out["normal_error_deg"]["max"] < 0.5
+    assert out["standoff_error_mm"]["max"] < 1.0
+    assert out["speed_error_pct"]["rms"] < 15.0
+    assert 0.3 < out["coverage"]["min"] <= 1.0 <= out["coverage"]["max"] < 2.0
+    assert out["path_length_m"] == pytest.approx(0.4, abs=0.1)
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--mesh", "/nonexistent/part.stl"], "not found"),
+    (["--pose", "1", "0", "nan", "0", "0", "0"], "--pose"),
+    (["--standoff-mm", "0"], "--standoff-mm"),
+    (["--standoff-mm", "-5"], "--standoff-mm"),
+    (["--spacing-mm", "nan"], "--spacing-mm"),
+    (["--pose", "6", "0", "0.65", "0", "0", "0"], "reach"),
+])
+def test_bad_input_says_one_line(capsys, extra: list[str], message: str) -> None:
+    assert main([*SMALL, *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and message in err[-1] and err[-1].startswith("stereotrack surface run: error")
+
+
+def test_an_empty_mesh_and_no_simulate_are_refused(tmp_path, capsys) -> None:
+    empty = tmp_path / "empty.obj"
+    empty.write_text("v 0 0 0\n")
+    assert main([*SMALL, "--mesh", str(empty)]) == 2
+    assert "triangle" in capsys.readouterr().err
+    assert main(["surface", "run"]) == 2
+    assert "--simulate" in capsys.readouterr().err
