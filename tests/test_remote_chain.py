@@ -38,8 +38,9 @@ def test_the_chain_through_a_bad_link(secure):
     d = run_demo(load_cell_file(None), opts).to_dict()
     sp = d["setpoints"]
     assert d["secure"] == secure
-    assert d["cell"]["peers"] == ({"admitted": 1, "refused": 0, "unauthenticated": 0} if secure
-                                  else {"admitted": 0, "refused": 0, "unauthenticated": 1})
+    assert d["cell"]["peers"] == (
+        {"admitted": 1, "refused": 0, "unauthenticated": 0, "handshakes_refused": {}} if secure
+        else {"admitted": 0, "refused": 0, "unauthenticated": 1, "handshakes_refused": None})
     # operator input in, leader motion out
     assert sp["applied"] > (30 if secure else 100) and d["cell"]["leader_travel_m"] > 0.2, {
         k: d[k] for k in ("setpoints", "dropped_messages", "cell", "relay", "dead_man")}
@@ -61,7 +62,8 @@ def test_the_chain_through_a_bad_link(secure):
     # (its sequence numbers; ours are the unit tests'); bad messages counted
     cell = d["dropped_messages"]["cell"]
     assert cell["stale"] > (20 if secure else 50)  # QUIC's congestion control paces the flood
-    assert d["relay"]["duplicated"]["up"] > 0
+    up = d["relay"]["delivered"]["up"]
+    assert d["relay"]["duplicated"]["up"] > 0 or up < 300, d["relay"]  # 2 %: >= 1 of 300 at 99.8 %
     assert sp["applied"] <= sp["accepted"] <= sp["received"]
     assert 1 <= cell["malformed"] <= 5 and 1 <= cell["foreign"] <= 5
     # the follower kept pointing throughout

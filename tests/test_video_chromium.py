@@ -1,4 +1,5 @@
-"""Headless Chromium plays the cell's video on the station's real page: the page's script
+"""Headless Chromium plays the cell's video on the station's real page: until the cell's
+status has a video the page shows the JPEG and offers nothing; then the page's script
 (``/station_video.js``) offers through the station (``POST /video/offer``, over the link to
 the cell), the media comes through the link emulator, the frame numbers read back from a
 canvas drawn from the video element go up, and the presented frames' latency comes back from
@@ -24,24 +25,9 @@ pytestmark = [
 ]
 
 CELL = "paper-lab"
-START = """
-(() => {
-  const token = new URLSearchParams(location.search).get("token");
-  const v = document.createElement("video");
-  v.id = "__video"; v.muted = true; v.autoplay = true; v.playsInline = true;
-  document.body.appendChild(v);
-  const s = document.createElement("script");
-  s.src = "/station_video.js?token=" + encodeURIComponent(token);
-  s.onload = () => {
-    window.__ctl = window.stereotrackVideo.start(v, {token, onStats: (x) => {
-      window.__stats = x; }});
-  };
-  document.head.appendChild(s);
-  return true;
-})()
-"""
 READ = ("(window.stereotrackVideo ? JSON.stringify(window.stereotrackVideo.readStamp("
-        "document.getElementById('__video'), 2)) : 'null')")
+        "document.getElementById('video'), 2)) : 'null')")
+STATS = "(window.stationPicture && window.stationPicture.state.stats)"
 
 
 def _free_udp_port():
@@ -97,31 +83,33 @@ def test_chromium_plays_the_stream_on_the_station_page(monkeypatch):
                 StationPage(station, page_input, cell, port=0) as page, \
                 browser_module.HeadlessChromium(1000, 700) as browser:
             station.video.attempt_s, station.video.attempts = 1.0, 20
-            browser.open(page.url)
-            browser.wait_for("document.readyState === 'complete'", 30)
-            assert browser.evaluate(START) is True
+            browser.open(page.url)  # the page's own scripts start the video
+            # no video in the cell's status yet: the page keeps to the JPEG, makes no offer
+            browser.wait_for(f"{STATS} && {STATS}.available === false && "
+                             "window.stationPicture.state.source === 'jpeg'", 60)
+            assert station.video.offers == 0
+            # the cell's status with its video (the cell link's part, played here)
+            feeding = threading.Event()
+            feeder = threading.Thread(target=_feed, args=(station, sender, feeding), daemon=True)
+            feeder.start()
             browser.wait_for(f"{READ} !== 'null'", 60)
             first = json.loads(browser.evaluate(READ))
             browser.wait_for(f"JSON.parse({READ} || 'null') && JSON.parse({READ}).seq >= "
                              f"{first['seq'] + 30}", 60)
-            # the presented frames went to the cell (RTP timestamps: their capture times)
+            # the presented frames went to the cell (RTP timestamps: their capture times), and
+            # their latency came back to the page in the cell's status
             t0 = time.monotonic()
             while sender.figures()["latency_ms"] is None:
                 assert time.monotonic() - t0 < 60, "no presented frame reached the cell"
                 time.sleep(0.1)
-            # and their latency comes back to the page in the cell's status (the cell link's
-            # part, played here)
-            feeding = threading.Event()
-            feeder = threading.Thread(target=_feed, args=(station, sender, feeding), daemon=True)
-            feeder.start()
-            browser.wait_for("window.__stats && window.__stats.latency_ms !== null", 60)
-            feeding.set()
-            stats = json.loads(browser.evaluate("JSON.stringify(window.__stats)"))
+            browser.wait_for(f"{STATS} && {STATS}.latency_ms !== null", 60)
+            stats = json.loads(browser.evaluate(f"JSON.stringify({STATS})"))
             assert stats["eyes"] == 2 and stats["size_px"][1] > 0 and stats["fps"] > 0
             assert 0 < stats["latency_ms"] < 5000 and stats["stale"] is False
             assert sender.figures()["latency_ms"] is not None
             assert not any("token" in r and "video" in r for r in page.guard.refused)
-            browser.evaluate("window.__ctl.stop()")
+            assert browser.evaluate("window.stationPicture.state.source") == "video"
+            feeding.set()
     finally:
         signal.close()
         sender.close()

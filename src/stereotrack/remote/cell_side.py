@@ -71,7 +71,9 @@ def _watch(session: Any, security: Any) -> PeerWatch:
         log.warning("link: --insecure: no authentication, no encryption: anyone who reaches "
                     "the endpoint can drive the leader")
         return PeerWatch(session, ())
-    return PeerWatch(session, security.peer_cns, security.revoked_cns)
+    from stereotrack.remote.handshake_watch import watch_handshakes
+
+    return PeerWatch(session, security.peer_cns, security.revoked_cns, watch_handshakes())
 
 
 def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None = None,
@@ -125,7 +127,7 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
         {"t0_s": t0, "transitions": [tuple(tr) for tr in recorder.transitions],
          "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
-         "peers": dict(watch.counts), "secure": security is not None,
+         "peers": watch.figures(), "secure": security is not None,
          "stop_outcome": outcome, "video": None if link.video is None else {
              **link.video.figures(), "offers": link.video_signal.offers,
              "refused": link.video_signal.refused}})
@@ -180,5 +182,5 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
         session.close()
     return {**summary.to_dict(), "setpoints": {"received": remote.received,
                                                "accepted": remote.accepted},
-            "dropped": dict(remote.dropped), "peers": dict(watch.counts),
+            "dropped": dict(remote.dropped), "peers": watch.figures(),
             "secure": security is not None}

@@ -1,7 +1,8 @@
 """The station page's video endpoints (served by :mod:`stereotrack.remote.page`, behind its
 guard: the token, Host and Origin checks, JSON posts only):
 
-    GET  /station_video.js?token=T   the page's video script (``window.stereotrackVideo``)
+    GET  /station_video.js?token=T   the page's video script (``window.stereotrackVideo``;
+                                     served with the page's other scripts)
     POST /video/offer       {"sdp": str, "type": "offer"}  ->  {"sdp", "type", "vid"}
                             the browser's offer relayed to the cell over the link, its answer
                             (502 with the reason when the cell refused or did not answer)
@@ -18,19 +19,14 @@ from __future__ import annotations
 import json
 import logging
 import math
-from importlib import resources
 from typing import Any
 
-__all__ = ["MAX_VIDEO_POST", "VIDEO_POSTS", "video_post", "video_script"]
+__all__ = ["MAX_VIDEO_POST", "VIDEO_POSTS", "video_post"]
 
 log = logging.getLogger(__name__)
 
 VIDEO_POSTS = ("/video/offer", "/video/presented")
 MAX_VIDEO_POST = 65536
-
-
-def video_script() -> bytes:
-    return resources.files("stereotrack.remote").joinpath("station_video.js").read_bytes()
 
 
 def _json(code: int, doc: Any) -> tuple[int, bytes, str]:

@@ -1,7 +1,7 @@
 // stereotrack's live video on the station page (served at /station_video.js?token=T).
 //
 //   const ctl = window.stereotrackVideo.start(videoElement, {token, onStats});
-//   onStats({fps, latency_ms, latency_p99_ms, size_px, eyes, stale, state, error})
+//   onStats({available, fps, latency_ms, latency_p99_ms, size_px, eyes, stale, state, error})
 //   ctl.stop();  window.stereotrackVideo.readStamp(videoElement, eyes) -> {seq, t_capture_s}|null
 //
 // A receive-only WebRTC connection (no STUN/TURN server: iceServers []), its offer relayed to
@@ -11,7 +11,9 @@
 // /video/presented) with how long ago it was presented; the station forwards them to the cell,
 // which knows each frame's capture time from its RTP timestamp: the glass-to-glass latency
 // comes back in the answer (the cell's figures, p50/p99 over 5 s). A failed or closed
-// connection is made anew after 2 s.
+// connection is made anew after 2 s. Until the cell reports a video (/figures.json's "video",
+// polled once a second) no offer is made and onStats says {available: false} (the page shows
+// the cell's JPEG meanwhile); then {available: true, ...}.
 (function () {
   "use strict";
 
@@ -75,7 +77,7 @@
     const token = opts.token;
     const onStats = opts.onStats || (() => {});
     const state = { pc: null, vid: null, stopped: false, pending: [], shown: [], fig: null,
-                    error: null, lastFrame: 0 };
+                    error: null, lastFrame: 0, available: false };
 
     function onFrame(now, meta) {
       if (state.stopped) return;
@@ -86,8 +88,22 @@
       video.requestVideoFrameCallback(onFrame);
     }
 
+    async function cellHasVideo() {
+      try {
+        const r = await fetch("/figures.json", { cache: "no-store",
+                                                 headers: { "X-Stereotrack-Token": token } });
+        return r.ok && !!(await r.json()).video;
+      } catch (e) {
+        return false;
+      }
+    }
+
     async function connect() {
       if (state.stopped) return;
+      if (!state.available) {
+        state.available = await cellHasVideo();
+        if (!state.available) { setTimeout(connect, 1000); return; }
+      }
       const pc = new RTCPeerConnection({ iceServers: [] });
       state.pc = pc;
       pc.addTransceiver("video", { direction: "recvonly" });
@@ -123,6 +139,12 @@
     async function report() {
       if (state.stopped) return;
       const now = performance.now();
+      if (!state.available) {
+        onStats({ available: false, fps: 0, latency_ms: null, latency_p99_ms: null,
+                  size_px: null, eyes: null, stale: false, state: "no video at the cell",
+                  error: null });
+        return;
+      }
       state.shown = state.shown.filter((t) => t > now - 2000);
       const frames = state.pending.splice(0).map(([rtp, t]) => [rtp, Math.max(0, now - t)]);
       if (state.vid) {
@@ -136,7 +158,7 @@
       const eyes = fig.eyes || 2;
       const lat = fig.latency_ms || null;
       onStats({
-        fps: state.shown.length / 2,
+        available: true, fps: state.shown.length / 2,
         latency_ms: lat ? lat.p50 : null, latency_p99_ms: lat ? lat.p99 : null,
         size_px: video.videoWidth ? [video.videoWidth / eyes, video.videoHeight]
           : (fig.size_px || null),
