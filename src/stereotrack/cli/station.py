@@ -173,7 +173,8 @@ def _video_line(d: dict) -> str:
     rate = "?" if v["bitrate_mbit_s"] is None else f"{v['bitrate_mbit_s']:.2f}"
     return (f"video: {v['fps']:.1f} fps, {size} x {v['eyes']} eyes, {rate} Mbit/s, latency "
             + _p50_p99(v["latency_ms"] or {}, 0, "none measured")
-            + f", {v['lost_frames']} of {v['frames'] + v['lost_frames']} frames lost{rec}")
+            + ("" if v["lost_frames"] is None else
+               f", {v['lost_frames']} of {v['frames'] + v['lost_frames']} frames lost") + rec)
 
 
 def _p50_p99(p: dict, decimals: int, none: str) -> str:

@@ -61,7 +61,13 @@ def attach_remote(cell: Any, sessions: Any, session: Any, remote: RemoteOperator
     if video is not None:
         from stereotrack.remote.cell_video import open_video_sender
 
-        sender = open_video_sender(video, cell, lambda: snapshot().q_follower_rad)
+        def joints() -> tuple[Any, Any] | None:
+            snap = snapshot()
+            if snap.q_follower_rad is None or snap.q_leader_rad is None:
+                return None
+            return snap.q_follower_rad, snap.q_leader_rad
+
+        sender = open_video_sender(video, cell, joints)
     link = CellLink(session, cell, remote, recorder, snapshot, image=image, video=sender)
     return recorder, link
 

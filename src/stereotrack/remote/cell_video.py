@@ -34,9 +34,11 @@ class VideoSpec:
     process's (:mod:`stereotrack.video.sender_process`)."""
 
     source: str = "synthetic"
-    size_px: tuple[int, int] = (640, 480)
-    eyes: int = 2
-    fps: float = 30.0
+    size_px: tuple[int, int] | None = (640, 480)
+    eyes: int | None = None
+    """None: the cell file's rig's (or 2)."""
+    fps: float | None = None
+    """None: the cell file's rig's (or 30)."""
     start_bps: float = 4e6
     max_bps: float = 6e6
     loopback: bool = False
@@ -58,7 +60,7 @@ def _open_source(spec: VideoSpec, cell: Any, joints: Any) -> Any:
                                 repr(spec.source))
     from stereotrack.video.synthetic_source import SyntheticSource
 
-    return SyntheticSource(spec.size_px, spec.eyes, spec.fps)
+    return SyntheticSource(spec.size_px or (640, 480), spec.eyes or 2, spec.fps or 30.0)
 
 
 def open_in_process(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:

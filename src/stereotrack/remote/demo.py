@@ -321,7 +321,7 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                     if video is not None:
                         from stereotrack.remote.demo_video import start_viewer
 
-                        viewer = start_viewer(station, video.eyes)
+                        viewer = start_viewer(station)
                     relay.arm()
                     if media is not None:
                         media.arm(relay.t0_s)

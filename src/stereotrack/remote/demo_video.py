@@ -18,6 +18,11 @@ offset), each read from its pixel stamp:
 * ``size_px``: one eye's size most frames had, ``eyes``;
 * ``recovery_s``: from the link's return after ``cut`` to the first frame shown (a readable
   stamp) that was sent after it; None without a cut (or if none came).
+
+A source without the stamp (``simulated``, a camera): ``fps`` and ``frames`` count every frame
+decoded, ``latency_ms`` is the cell's (from the RTP timestamps: the median p50 and the highest
+p99 of its status over the run), ``latency_from`` says which; ``lost_frames`` and
+``recovery_s`` are None (no frame numbers to tell).
 """
 
 from __future__ import annotations
@@ -36,9 +41,17 @@ __all__ = ["start_viewer", "video_figures"]
 log = logging.getLogger(__name__)
 
 
-def start_viewer(station: Any, eyes: int, timeout_s: float = 60.0) -> Any:
-    """The demo's receiver, connected, once it has shown its first frame."""
+def start_viewer(station: Any, timeout_s: float = 60.0) -> Any:
+    """The demo's receiver, connected (its eyes the cell's status says), once it has shown its
+    first frame."""
     from stereotrack.video.rtc_viewer import RtcViewer
+
+    t0 = time.perf_counter()
+    while station.status is None or station.status.video is None:
+        if time.perf_counter() - t0 > timeout_s:
+            raise StereotrackError("the cell's status says nothing of a video")
+        time.sleep(0.05)
+    eyes = station.status.video.eyes
 
     vids: list[str] = []
 
@@ -53,7 +66,6 @@ def start_viewer(station: Any, eyes: int, timeout_s: float = 60.0) -> Any:
             station.video.presented(vids[-1], [(r, t + off) for r, t in frames])
 
     viewer = RtcViewer(signal, eyes=eyes, on_presented=presented).start()
-    t0 = time.perf_counter()
     while not viewer.arrivals:
         if viewer.error is not None:
             viewer.close()
@@ -79,8 +91,14 @@ def video_figures(viewer: Any, t_start_s: float, t_end_s: float, cell_video: dic
     from its status over the run."""
     arr = [a for a in list(viewer.arrivals) if t_start_s <= a.t_presented_s <= t_end_s]
     good = [a for a in arr if a.seq is not None]
+    stamped = len(good) >= max(1, len(arr) // 2)
     span = max(1e-9, t_end_s - t_start_s)
     lat = [1e3 * (a.t_presented_s - a.t_capture_s) for a in good]
+    reported = [x for x in latency_reported if x]
+    latency = _p(lat) if stamped else None if not reported else {
+        "p50": float(np.median([x["p50"] for x in reported])),
+        "p99": float(max(x["p99"] for x in reported))}
+    shown = good if stamped else arr
     seqs = sorted({a.seq for a in good})
     skipped = set((cell_video or {}).get("skipped_seqs", ()))
     lost = 0
@@ -90,19 +108,20 @@ def video_figures(viewer: Any, t_start_s: float, t_end_s: float, cell_video: dic
     b = [(t, n) for t, n in list(viewer.bytes_received) if t_start_s <= t <= t_end_s]
     rate = None if len(b) < 2 else 8.0 * (b[-1][1] - b[0][1]) / (b[-1][0] - b[0][0]) / 1e6
     eyes = viewer.eyes
-    sizes = Counter((a.size_px[0] // eyes, a.size_px[1]) for a in good)
+    sizes = Counter((a.size_px[0] // eyes, a.size_px[1]) for a in shown)
     recovery = None
-    if cut_return_s is not None:
+    if cut_return_s is not None and stamped:
         after = [a for a in good if a.t_presented_s > cut_return_s
                  and a.t_capture_s > cut_return_s - 0.05]
         recovery = None if not after else after[0].t_presented_s - cut_return_s
-    rep_p50 = [x["p50"] for x in latency_reported if x]
+    rep_p50 = [x["p50"] for x in reported]
     cv = cell_video or {}
     return {
-        "fps": len(good) / span,
-        "latency_ms": _p(lat),
-        "frames": len(good),
-        "lost_frames": lost,
+        "fps": len(shown) / span,
+        "latency_ms": latency,
+        "latency_from": "pixels" if stamped else "rtp",
+        "frames": len(shown),
+        "lost_frames": lost if stamped else None,
         "bitrate_mbit_s": rate,
         "size_px": list(sizes.most_common(1)[0][0]) if sizes else None,
         "eyes": eyes,

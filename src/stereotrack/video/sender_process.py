@@ -13,8 +13,9 @@ The child runs at the spec's ``nice`` (default ``VIDEO_NICE``, 5; never higher i
 than its parent): the control loop and the link come before the picture when the CPU is
 short.
 
-``open_source(joints=...)``: the follower's joints (the simulated camera draws from them) are
-read in the cell process at the source's rate and sent to the child. The child ends when the
+``open_source(joints=...)``: both robots' joints ``(q_follower_rad, q_leader_rad)`` (the
+simulated camera draws from them) are read in the cell process at the source's rate and sent
+to the child; before the first, the cell file's start positions. The child ends when the
 pipe closes (its parent gone) or on :meth:`close`; its figures come every 0.5 s.
 """
 
@@ -61,6 +62,10 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
         with lock:
             conn.send(msg)
 
+    if with_joints and cell is not None:
+        import numpy as np
+
+        latest["q"] = (np.radians(cell.follower.start_deg), np.radians(cell.leader.start_deg))
     try:
         sender = open_in_process(spec, cell, (lambda: latest["q"]) if with_joints else None)
     except Exception as exc:  # noqa: BLE001 (said to the parent, which raises it)
@@ -80,7 +85,9 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
             if msg[0] == "close":
                 break
             if msg[0] == "joints":
-                latest["q"] = msg[1]
+                import numpy as np
+
+                latest["q"] = tuple(np.asarray(q, dtype=float) for q in msg[1])
             elif msg[0] == "presented":
                 sender.presented(msg[1], msg[2])
             elif msg[0] == "answer":
@@ -176,12 +183,12 @@ class VideoSenderProcess:
                 fut.set_exception(ValueError("the video process ended"))
 
     def _joints_loop(self) -> None:
-        period = 1.0 / float(getattr(self.spec, "fps", 30.0))
+        period = 1.0 / float(getattr(self.spec, "fps", None) or 30.0)
         while not self._stop.wait(period):
             try:
                 q = self.joints()
                 if q is not None:
-                    self._send(("joints", tuple(float(v) for v in q)))
+                    self._send(("joints", tuple(tuple(float(v) for v in x) for x in q)))
             except (OSError, ValueError) as exc:
                 log.debug("video: joints not sent: %s", exc)
                 return
@@ -207,9 +214,9 @@ class VideoSenderProcess:
         """The child's newest figures (VideoSender.figures, plus its skipped frames)."""
         f = self._figures
         if not f:
-            w, h = self.spec.size_px
+            w, h = self.spec.size_px or (0, 0)
             return {"viewers": 0, "fps": 0.0, "bitrate_bps": 0.0, "target_bitrate_bps": 0.0,
-                    "size_px": [w, h], "eyes": self.spec.eyes, "latency_ms": None,
+                    "size_px": [w, h], "eyes": self.spec.eyes or 2, "latency_ms": None,
                     "camera_age_s": None, "frames_encoded": 0, "key_frames": 0,
                     "encode_cpu_ms": 0.0}
         return f
