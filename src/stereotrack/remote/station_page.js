@@ -82,7 +82,7 @@ function show(f) {
   document.getElementById("dropped_station").textContent = counts(f.dropped_at_station);
   document.getElementById("offset").textContent = fmt(f.clock_offset_s, 3, " s");
   const v = window.stationPicture.state.stats;
-  document.getElementById("video_figures").textContent = v
+  document.getElementById("video_figures").textContent = v && v.available !== false
     ? fmt(v.fps, 1, " fps") + ", latency " + fmt(v.latency_ms, 0, " ms") +
       (v.size_px ? ", " + v.size_px.join("x") : "") + (v.eyes === 2 ? ", stereo" : ", mono")
     : "none: the picture is the cell's JPEG";
