@@ -46,6 +46,7 @@ def test_cell_keys_writes_the_ca_the_cell_and_a_station(tmp_path, capsys):
     ["station", "--demo", "--video", "synthetic", "--video-size", "1281x720"],
     ["station", "--demo", "--video", "synthetic", "--video-size", "big"],
     ["station", "--demo", "--rate-mbit-s", "0"],
+    ["cell", "run", "--video", "synthetic", "--local"],
     ["station", "--connect", "http://x"],
     ["station", "--connect", "udp/127.0.0.1:7447", "--port", "-1"],
     ["station", "--connect", "udp/127.0.0.1:7447", "--duration-s", "0"],

@@ -114,6 +114,10 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
     r.add_argument("--simulated", action="store_true",
                    help="with --remote: the simulated cell (emulated robots in this process)")
+    r.add_argument("--video", default=None, metavar="SOURCE",
+                   help="with --remote: the live video to the station (H.264 over WebRTC, "
+                   "signalling over the link) from SOURCE: simulated, synthetic, a device, a "
+                   "GStreamer pipeline, module:factory (extra 'video'; docs/remote.md)")
     add_realtime_arguments(r, who="the server")
     from stereotrack.cli.cell_keys import add_link_arguments
 
@@ -195,9 +199,16 @@ def _run(args: argparse.Namespace) -> int:
         from stereotrack.remote.session import parse_endpoint
 
         endpoint = parse_endpoint(args.remote, "--remote")
+        video = None
+        if args.video is not None:
+            from stereotrack.remote.cell_video import VideoSpec
+
+            # the cell file's camera (size, eyes, rate); on one machine, loopback candidates
+            video = VideoSpec(args.video, None, loopback=any(
+                h in endpoint for h in ("127.0.0.1", "localhost", "[::1]")))
         out = run_remote_cell(cell, endpoint, simulated=args.simulated,
                               duration_s=args.duration_s, local=args.local, realtime=realtime,
-                              security=cell_link_security(args, cell))
+                              security=cell_link_security(args, cell), video=video)
         print(json.dumps(out, indent=2, allow_nan=True))
         if out.get("failure"):
             print(f"stereotrack cell run: {out['failure']}", file=sys.stderr)
@@ -236,6 +247,9 @@ def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001
                 raise InvalidInputError(option, "no on-site input with --remote (the operator "
                                         "is at the station)", got)
         return
+    if args.video is not None:
+        raise InvalidInputError("--video", "with --remote (the live video goes to the station)",
+                                f"--video {args.video} without --remote")
     if args.simulated:
         raise InvalidInputError("--simulated", "with --remote (the simulated cell driven from a "
                                 "station); emulated robots on this machine with the scripted "

@@ -142,13 +142,14 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
 def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                     duration_s: float | None = None, local: bool = False,
                     image: bool = True, realtime: Any = None,
-                    security: Any = None) -> dict[str, Any]:
+                    security: Any = None, video: Any = None) -> dict[str, Any]:
     """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
     or the simulated one) driven from the station over the link (``security``: module
     docstring), until SIGINT/SIGTERM or ``duration_s``. Returns the run's summary (as JSON-able
     figures; with the robots over RSI, ``failure``: why the run did not do its job, or None).
     ``realtime`` (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's
-    settings (the simulated cell's control loop takes the priority)."""
+    settings (the simulated cell's control loop takes the priority); ``video``: a
+    :class:`~stereotrack.remote.cell_video.VideoSpec` (None: the JPEG image)."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 
@@ -158,7 +159,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
             rec = serve_simulated_cell(
                 cell, endpoint, duration_s=duration_s, stop=stop, image=image,
                 brake=stop, rt_priority=None if realtime is None else realtime.rt_priority,
-                security=security,
+                security=security, video=video,
                 ready=lambda: print(f"stereotrack cell run: simulated cell on {endpoint} "
                                     f"({'mutual TLS' if security else 'INSECURE'})",
                                     flush=True))
@@ -178,7 +179,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     watch = _watch(session, security)
     try:
         def wire(sessions: Any, stack: Any) -> None:
-            _, link = attach_remote(cell, sessions, session, remote, image=image)
+            _, link = attach_remote(cell, sessions, session, remote, image=image, video=video)
             stack.enter_context(link)
 
         summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,
