@@ -47,7 +47,7 @@ def test_path_from_csv_lies_on_the_surface(tmp_path) -> None:
 
 def test_bad_paths_are_refused(tmp_path) -> None:
     with pytest.raises(st.InvalidInputError, match="off it"):
-        raster_path(PANEL, CHART, 1.0, 0.05, 0.05)
+        raster_path(PANEL, CHART, 2.0, 0.05, 0.05)  # longer than the part: off it
     for spacing in (0.0, -1.0, float("nan")):
         with pytest.raises(st.InvalidInputError, match="spacing"):
             raster_path(PANEL, CHART, 0.2, 0.1, spacing)
