@@ -159,9 +159,10 @@ def test_the_page_shows_the_cell_and_sends_the_gamepad_and_keyboard():
         browser.evaluate("window.__pad.buttons[5].pressed = true")
         assert _wait(lambda: station.last_command[1])
         mode.update(mode="stopped", reason="stale")
-        browser.wait_for("document.getElementById('alert').className === 'on'", 10)
+        browser.wait_for("document.getElementById('alert').className === 'on' && "
+                         "document.getElementById('alert').textContent.includes('held')", 30)
         text = browser.evaluate("document.getElementById('alert').textContent")
-        assert "held" in text and "stale" in text
+        assert "stale" in text, text
         height = browser.evaluate("document.getElementById('alert').getBoundingClientRect()"
                                   ".height")
         assert height > 30

@@ -287,7 +287,9 @@ class SimulatedSource:
 
     def close(self) -> None:
         self._closing = True  # a wait for the eyes' processes gives up at once
-        self._loop.close(timeout_s=10.0)
+        # the loop's end stops the eyes' processes: each is joined up to 5 s, then terminated
+        # and joined up to 2 s (still importing on a loaded machine), so wait for all of that
+        self._loop.close(timeout_s=2 * 7.0 * max(1, len(self._workers)) + 5.0)
 
     def __enter__(self) -> SimulatedSource:
         return self
