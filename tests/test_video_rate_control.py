@@ -56,3 +56,6 @@ def test_a_silence_changes_nothing_and_asks_for_a_key_frame_after():
         d = ctl.update(VideoFeedback(t, loss=0.5, rtt_s=2.0, t_report_s=1.5))
         assert not d.key_frame and ctl.bitrate_bps == before
     assert ctl.update(VideoFeedback(5.5, loss=0.0, rtt_s=0.3, t_report_s=5.5)).key_frame
+    # the first reports after it count the cut's losses: no decrease for them
+    ctl.update(VideoFeedback(6.0, loss=0.6, rtt_s=0.3, t_report_s=6.0))
+    assert ctl.bitrate_bps == before

@@ -5,7 +5,9 @@ publishes, each in a thread of its own (never in the control loop):
 * the status and the state (both robots' joints, the target) at ``status_hz`` (10 Hz);
 * with ``video`` (a :class:`~stereotrack.video.rtc_sender.VideoSender`), the live video: its
   signalling on the link (:class:`~stereotrack.remote.cell_video.CellVideo`), its figures in
-  the status; the JPEG image is then not sent;
+  the status, a key frame as soon as the station's set-points come back after a silence of
+  over a second (the link's return: sooner than the viewers' next receiver report); the JPEG
+  image is then not sent;
 * without (no ``--video``, or the ``video`` extra missing), the follower camera's image (JPEG,
   a fallback of a few frames a second), its rate, size and quality adaptive to the link
   (:mod:`stereotrack.remote.image_rate`), rendered from the follower's measured joints and the
@@ -169,8 +171,14 @@ class CellLink:
 
     def _status_loop(self) -> None:
         t_next = self.clock()
+        age_before = None
         while not self._stop.is_set():
             now = self.clock()
+            if self.video is not None:
+                age = self.remote.newest_age_ms(now)
+                if age is not None and age < 500.0 and (age_before or 0.0) > 1000.0:
+                    self.video.request_key_frame()  # the link is back: the viewers need one
+                age_before = age
             try:
                 self._pub["status"].put(encode(self.status(now)))
                 snap = self.snapshot()

@@ -15,7 +15,8 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB (the receiver's
   delay-based estimate: not below ``delay_floor_bps`` either);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
-  reports come back, a key frame (the viewer lost the picture);
+  reports come back, a key frame (the viewer lost the picture), and no decrease for
+  ``hold_s`` (the first reports count the cut's losses);
 * **redundancy**: once the loss exceeds ``loss_redundant`` (1 %), every packet is sent twice
   (:func:`~stereotrack.video.rtc_setup.duplicate_rtp`), the encoder then at half the bitrate
   (the bitrate here is the link's); it stays on (the loss it hides is the link's still), off
@@ -102,6 +103,7 @@ class VideoRateControl:
         self._t_clean_since: float | None = None
         self._silent = False
         self._queued_before = False
+        self._t_back_s = -math.inf
         for rung in range(len(scales)):  # start on the rung the start bitrate affords
             self.rung = rung
             if self._bpp(rung) >= self.bpp_low:
@@ -147,6 +149,8 @@ class VideoRateControl:
             return self.decision()
         key = self._silent
         self._silent = False
+        if key:
+            self._t_back_s = t
         q = self.queueing_s(fb)
         loss = fb.loss or 0.0
         if (self.redundancy == 1 and self.loss_redundant is not None
@@ -155,7 +159,8 @@ class VideoRateControl:
             self.changes += 1
             self._resize()
         queued = q is not None and q > self.queue_s
-        congested = loss > self.loss_high or (queued and self._queued_before)
+        congested = (loss > self.loss_high or (queued and self._queued_before)) and (
+            t - self._t_back_s >= self.hold_s)
         self._queued_before = queued
         clean = loss < self.loss_low and (q is None or q < self.queue_s / 3)
         target = self.bitrate_bps

@@ -217,6 +217,13 @@ class VideoSender:
         self._every_viewer.append(viewer)
         return pc.localDescription.sdp, pc.localDescription.type
 
+    def request_key_frame(self) -> None:
+        """Every viewer gets a key frame next (the link came back)."""
+        with self._lock:
+            for v in self.viewers.values():
+                v.key_wanted = True
+        self._t_key_s = -1e9
+
     def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
         """A viewer presented these frames: ``(rtp_timestamp, t_presented_s)``, the time on
         the cell's clock (module docstring). Unknown viewers and frames before the RTP origin

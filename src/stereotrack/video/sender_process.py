@@ -1,7 +1,8 @@
 """The video sender in a process of its own: the camera, the encoder and WebRTC off the cell's
 control process (its GIL, its CPU share: the RSI loop's reply latency must not suffer from
 the video), behind the same interface as :class:`~stereotrack.video.rtc_sender.VideoSender`
-(``start``, ``close``, ``answer`` -> a future, ``presented``, ``figures``).
+(``start``, ``close``, ``answer`` -> a future, ``presented``, ``request_key_frame``,
+``figures``).
 
     cell process: VideoSenderProcess --socket pair--> child: open_source(spec) -> VideoSender
 
@@ -88,6 +89,8 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
                 import numpy as np
 
                 latest["q"] = tuple(np.asarray(q, dtype=float) for q in msg[1])
+            elif msg[0] == "key":
+                sender.request_key_frame()
             elif msg[0] == "presented":
                 sender.presented(msg[1], msg[2])
             elif msg[0] == "answer":
@@ -209,6 +212,10 @@ class VideoSenderProcess:
             self._send(("presented", vid, list(frames)))
         except (OSError, ValueError) as exc:
             log.debug("video: presented frames not passed on: %s", exc)
+
+    def request_key_frame(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            self._send(("key",))
 
     def figures(self) -> dict[str, Any]:
         """The child's newest figures (VideoSender.figures, plus its skipped frames)."""
