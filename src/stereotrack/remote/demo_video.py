@@ -132,6 +132,6 @@ def video_figures(viewer: Any, t_start_s: float, t_end_s: float, cell_video: dic
         "cell": {k: cv.get(k) for k in ("frames_encoded", "key_frames", "encode_cpu_ms",
                                         "cpu_ms_per_frame", "rate_changes",
                                         "target_bitrate_bps", "source_skipped", "offers",
-                                        "refused", "viewer_drops", "plis", "nacks",
+                                        "refused", "viewer_drops", "plis", "nacks", "nack_bursts",
                                         "redundancy", "feedback")},
     }

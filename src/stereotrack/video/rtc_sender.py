@@ -10,7 +10,9 @@ RTP with NACK retransmission), the bitrate, size and rate adapted to what comes 
   The answer's DTLS fingerprint is the cell's certificate's; aiortc checks the viewer's DTLS
   certificate against the offer's fingerprint and sends no media otherwise.
 * Key frames: the first for each viewer, on a viewer's PLI or FIR, when its receiver reports
-  come back after a silence (a cut link), and every ``keyint_s``.
+  come back after a silence (a cut link), every ``keyint_s``, and instead of retransmitting
+  when a NACK asks for more than ``NACK_BURST`` packets (after a cut: the retransmissions
+  would fill the link ahead of the new picture, which a key frame restores at once).
 * :meth:`VideoSender.presented`: the frames a viewer presented (RTP timestamp, presentation
   time on the cell's clock): their glass-to-glass latency, ``t_presented - t_capture`` with
   ``t_capture = pts / 90 kHz``, ``pts = rtp - rtp_origin (mod 2**32)`` unwrapped to the
@@ -51,6 +53,7 @@ __all__ = ["VideoSender", "capture_time_s"]
 log = logging.getLogger(__name__)
 
 _WRAP_S = 2**32 / 90000.0
+NACK_BURST = 32
 
 
 def capture_time_s(rtp: int, rtp_origin: int, now_s: float) -> float:
@@ -73,10 +76,12 @@ class _Viewer:
         self.rtt_s: float | None = None
         self.plis = 0
         self.nacks = 0
+        self.nack_bursts = 0
         self.latencies: deque[tuple[float, float]] = deque(maxlen=600)
         self.presented = 0
 
-    def on_rtcp(self, packet: Any) -> None:
+    def on_rtcp(self, packet: Any) -> bool:
+        """Note what came back; True: keep the packet from aiortc (a NACK burst)."""
         from aiortc.rtp import RtcpPsfbPacket, RtcpRrPacket, RtcpRtpfbPacket, unpack_remb_fci
 
         now = time.perf_counter()
@@ -92,6 +97,11 @@ class _Viewer:
                 self.remb_bps = float(unpack_remb_fci(packet.fci)[0])
         elif isinstance(packet, RtcpRtpfbPacket) and packet.fmt == 1:
             self.nacks += 1
+            if len(packet.lost) > NACK_BURST:
+                self.nack_bursts += 1
+                self.key_wanted = True
+                return True
+        return False
 
 
 class VideoSender:
@@ -369,6 +379,7 @@ class VideoSender:
             "viewer_drops": sum(v.track.frames_dropped for v in self._every_viewer),
             "plis": sum(v.plis for v in self._every_viewer),
             "nacks": sum(v.nacks for v in self._every_viewer),
+            "nack_bursts": sum(v.nack_bursts for v in self._every_viewer),
         }
 
     def figures_full(self) -> dict[str, Any]:

@@ -91,13 +91,15 @@ def h264_preferences(transceiver: Any) -> None:
 
 
 def observe_rtcp(sender: Any, callback: Any) -> None:
-    """``callback(packet)`` for each RTCP packet the sender gets, before aiortc handles it (a
-    callback's error is logged, never raised into aiortc)."""
+    """``callback(packet)`` for each RTCP packet the sender gets, before aiortc handles it; a
+    true return keeps it from aiortc (a callback's error is logged, never raised into
+    aiortc)."""
     original = sender._handle_rtcp_packet
 
     async def handle(packet: Any) -> None:
         try:
-            callback(packet)
+            if callback(packet):
+                return
         except Exception as exc:  # noqa: BLE001 (a figure lost, never the RTCP path)
             log.warning("video: RTCP observer: %s", exc)
         await original(packet)
