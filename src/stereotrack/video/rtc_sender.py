@@ -54,6 +54,8 @@ log = logging.getLogger(__name__)
 
 _WRAP_S = 2**32 / 90000.0
 NACK_BURST = 32
+SILENT_S = 2.0
+"""No receiver report for this long: the viewer was cut off."""
 
 
 def capture_time_s(rtp: int, rtp_origin: int, now_s: float) -> float:
@@ -86,8 +88,9 @@ class _Viewer:
 
         now = time.perf_counter()
         if isinstance(packet, RtcpRrPacket):
-            if self.t_report_s is not None and now - self.t_report_s > 1.0:
-                self.key_wanted = True  # back after a silence: the picture is lost there
+            # back after a silence (aiortc reports every 0.5-1.5 s): the picture is lost there
+            if self.t_report_s is not None and now - self.t_report_s > SILENT_S:
+                self.key_wanted = True
             self.t_report_s = now
         elif isinstance(packet, RtcpPsfbPacket) and packet.fmt in (1, 4):  # PLI, FIR
             self.plis += 1
@@ -120,7 +123,7 @@ class VideoSender:
         self.eyes = int(source.eyes)
         self.fps = float(source.fps)
         self.control = VideoRateControl((w * self.eyes, h), self.fps, start_bps=start_bps,
-                                        max_bps=max_bps)
+                                        max_bps=max_bps, silent_s=SILENT_S)
         self.encoder = H264Encoder(self.control.output_size_px(), self.fps,
                                    self.control.bitrate_bps, keyint_s=keyint_s)
         self.max_viewers = int(max_viewers)

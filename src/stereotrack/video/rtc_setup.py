@@ -13,6 +13,11 @@ extra) beyond its public API, each checked where it is used.
   link (the receiver's SRTP replay protection drops the copy when both arrive): a packet is
   then lost only when both are (3 % loss: 0.09 %), so a frame seldom waits a round trip for a
   retransmission (NACK): what keeps the latency's tail near the one-way delay.
+* **The receiver's patience** (:func:`receiver_patience`, the demo's receiver only): aiortc's
+  jitter buffer gives up on a missing video packet once it holds video 1 s newer
+  (``MAX_VIDEO_WAIT``), so after a cut it shows nothing for a second whatever comes; a browser
+  decodes from the next key frame. The stand-in waits ``patience_s`` (0.5 s: over a round trip
+  for a retransmission), process-wide.
 * **RTP timestamps**: aiortc sends ``rtp = origin + pts (mod 2**32)`` with a random ``origin``
   per sender (``RtpTimeline``); the browser reports the RTP timestamps it presents, so the cell
   needs ``origin`` (:func:`sender_rtp_timestamp`: the last frame's RTP timestamp, read from the
@@ -29,7 +34,7 @@ from typing import Any
 from stereotrack.errors import StereotrackError
 
 __all__ = ["VideoUnavailableError", "allow_loopback", "duplicate_rtp", "h264_preferences",
-           "observe_rtcp",
+           "observe_rtcp", "receiver_patience",
            "receiver_rtp_origin", "rtc_configuration", "sender_rtp_timestamp"]
 
 log = logging.getLogger(__name__)
@@ -127,6 +132,15 @@ def duplicate_rtp(dtls_transport: Any, enabled: Any, gap_s: float = 0.004) -> No
             asyncio.get_running_loop().call_later(gap_s, again, data)
 
     ice._send = send
+
+
+def receiver_patience(patience_s: float) -> None:
+    """aiortc's receivers (in this process) give up on a missing video packet once they hold
+    video ``patience_s`` newer (module docstring)."""
+    aiortc_module()
+    import aiortc.jitterbuffer
+
+    aiortc.jitterbuffer.MAX_VIDEO_WAIT = max(1, round(patience_s * 90000))
 
 
 def sender_rtp_timestamp(sender: Any) -> int | None:

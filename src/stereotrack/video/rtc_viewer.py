@@ -7,7 +7,9 @@ station's :meth:`~stereotrack.remote.station_video.StationVideo.offer`, over the
 called in a worker thread. Each decoded frame is an :class:`Arrival`; ``on_presented(frames)``
 is called with ``[(rtp_timestamp, t_presented_s)]`` about every ``report_s`` (what the page's
 script reports: the station forwards it to the cell). ``t_presented_s`` is when the frame was
-decoded here (``time.perf_counter``); a browser adds its display path on top.
+decoded here (``time.perf_counter``); a browser adds its display path on top. A missing
+packet is given up once ``patience_s`` of newer video is held (as a browser decodes on from the
+next key frame: :func:`~stereotrack.video.rtc_setup.receiver_patience`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from stereotrack.video.pixel_stamp import GRID, read_stamp
 from stereotrack.video.rtc_setup import (
     aiortc_module,
     allow_loopback,
+    receiver_patience,
     receiver_rtp_origin,
     rtc_configuration,
 )
@@ -61,10 +64,12 @@ class RtcViewer:
     stamp is); loopback: 127.0.0.1 among its ICE candidates."""
 
     def __init__(self, signal: Any, *, eyes: int = 2, on_presented: Any = None,
-                 report_s: float = 0.25, loopback: bool = True, keep: int = 100_000) -> None:
+                 report_s: float = 0.25, loopback: bool = True, keep: int = 100_000,
+                 patience_s: float = 0.5) -> None:
         aiortc_module()
         if loopback:
             allow_loopback()
+        receiver_patience(patience_s)
         self.signal = signal
         self.eyes = int(eyes)
         self.on_presented = on_presented
