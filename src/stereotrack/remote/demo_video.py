@@ -133,5 +133,5 @@ def video_figures(viewer: Any, t_start_s: float, t_end_s: float, cell_video: dic
                                         "cpu_ms_per_frame", "rate_changes",
                                         "target_bitrate_bps", "source_skipped", "offers",
                                         "refused", "viewer_drops", "plis", "nacks", "nack_bursts",
-                                        "redundancy", "feedback")},
+                                        "redundancy", "feedback", "rate_history")},
     }

@@ -11,7 +11,7 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   times ``decrease`` (0.7), at most once per ``hold_s``; for a delay alone not below
   ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
   a full queue, takes the bitrate lower);
-* **clean** (queueing under ``queue_s / 3``, loss under ``loss_low``) for ``clean_s``: the
+* **clean** (queueing under ``queue_s / 2``, loss under ``loss_low``) for ``clean_s``: the
   bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB (the receiver's
   delay-based estimate: not below ``delay_floor_bps`` either);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
@@ -33,6 +33,7 @@ The encoder reopens (a key frame) on each change, so a bitrate change smaller th
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 __all__ = ["RateDecision", "VideoFeedback", "VideoRateControl"]
@@ -99,6 +100,8 @@ class VideoRateControl:
         self.latency_min_s = math.inf
         self.changes = 0
         self.last_feedback: VideoFeedback | None = None
+        self.history: deque[tuple[float, float, int, str]] = deque(maxlen=50)
+        """The bitrate's changes: (t_s, bitrate_bps, rung, why)."""
         self._t_changed = -math.inf
         self._t_clean_since: float | None = None
         self._silent = False
@@ -162,7 +165,9 @@ class VideoRateControl:
         congested = (loss > self.loss_high or (queued and self._queued_before)) and (
             t - self._t_back_s >= self.hold_s)
         self._queued_before = queued
-        clean = loss < self.loss_low and (q is None or q < self.queue_s / 3)
+        clean = loss < self.loss_low and (q is None or q < self.queue_s / 2)
+        why = (f"loss {loss:.0%}" if loss > self.loss_high else
+               f"queue {1e3 * (q or 0.0):.0f} ms" if congested else "clean")
         target = self.bitrate_bps
         if congested:
             self._t_clean_since = None
@@ -193,7 +198,9 @@ class VideoRateControl:
         else:
             self._t_clean_since = None
         if fb.remb_bps is not None and fb.remb_bps > 0:  # delay-based too: not below the floor
-            target = min(target, max(fb.remb_bps, self.delay_floor_bps))
+            capped = min(target, max(fb.remb_bps, self.delay_floor_bps))
+            why = why if capped == target else f"REMB {fb.remb_bps / 1e6:.2f} Mbit/s"
+            target = capped
         self.last_feedback = fb
         target = min(max(target, self.min_bps), self.max_bps)
         if abs(target - self.bitrate_bps) > self.min_change * self.bitrate_bps:
@@ -201,6 +208,7 @@ class VideoRateControl:
             self._t_changed = t
             self.changes += 1
             self._resize()
+            self.history.append((round(t, 2), round(target), self.rung, why))
         return self.decision(key)
 
     def _resize(self) -> None:

@@ -376,6 +376,7 @@ class VideoSender:
                 "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},
             "rate_changes": self.control.changes,
             "redundancy": self.control.redundancy,
+            "rate_history": list(self.control.history),
             "feedback": None if self.control.last_feedback is None else {
                 k: getattr(self.control.last_feedback, k)
                 for k in ("loss", "rtt_s", "latency_s", "remb_bps")},
