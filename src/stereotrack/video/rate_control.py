@@ -12,8 +12,11 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
   a full queue, takes the bitrate lower);
 * **clean** (queueing under ``queue_s / 2``, loss under ``loss_low``) for ``clean_s``: the
-  bitrate times ``increase`` (1.15), up to ``max_bps``; never above a REMB (the receiver's
-  delay-based estimate: not below ``delay_floor_bps`` either);
+  bitrate times ``increase`` (1.15), up to ``max_bps``. A REMB (the receiver's delay-based
+  estimate) says how far down when congested, never whether (aiortc's, on a jittery link,
+  stays far below what the link carries), and never below ``delay_floor_bps``;
+* **warm-up**: no decrease in the first ``warmup_s`` of reports (the connection's first
+  key frame and set-up look like a queue);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
   reports come back, a key frame (the viewer lost the picture), and no decrease for
   ``hold_s`` (the first reports count the cut's losses);
@@ -79,7 +82,8 @@ class VideoRateControl:
                  decrease: float = 0.7, increase: float = 1.15, hold_s: float = 1.5,
                  clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
                  bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08,
-                 loss_redundant: float | None = 0.01, delay_floor_bps: float = 1e6) -> None:
+                 loss_redundant: float | None = 0.01, delay_floor_bps: float = 1e6,
+                 warmup_s: float = 3.0) -> None:
         self.size_px = (int(size_px[0]), int(size_px[1]))
         self.fps = float(fps)
         self.min_bps, self.max_bps = float(min_bps), float(max_bps)
@@ -94,6 +98,7 @@ class VideoRateControl:
         self.min_fps, self.min_change = min_fps, min_change
         self.loss_redundant = loss_redundant
         self.delay_floor_bps = float(delay_floor_bps)
+        self.warmup_s = float(warmup_s)
         self.redundancy = 1
         """Copies of each packet sent (1, or 2 on a lossy link)."""
         self.rtt_min_s = math.inf
@@ -107,6 +112,7 @@ class VideoRateControl:
         self._silent = False
         self._queued_before = False
         self._t_back_s = -math.inf
+        self._t_first_s: float | None = None
         for rung in range(len(scales)):  # start on the rung the start bitrate affords
             self.rung = rung
             if self._bpp(rung) >= self.bpp_low:
@@ -162,8 +168,10 @@ class VideoRateControl:
             self.changes += 1
             self._resize()
         queued = q is not None and q > self.queue_s
+        if self._t_first_s is None:
+            self._t_first_s = t
         congested = (loss > self.loss_high or (queued and self._queued_before)) and (
-            t - self._t_back_s >= self.hold_s)
+            t - self._t_back_s >= self.hold_s) and t - self._t_first_s >= self.warmup_s
         self._queued_before = queued
         clean = loss < self.loss_low and (q is None or q < self.queue_s / 2)
         why = (f"loss {loss:.0%}" if loss > self.loss_high else
@@ -197,9 +205,10 @@ class VideoRateControl:
                 self._t_clean_since = t
         else:
             self._t_clean_since = None
-        if fb.remb_bps is not None and fb.remb_bps > 0:  # delay-based too: not below the floor
+        if congested and fb.remb_bps is not None and fb.remb_bps > 0 and target < self.bitrate_bps:
+            # how far down: the receiver's estimate, if lower (delay-based: not below the floor)
             capped = min(target, max(fb.remb_bps, self.delay_floor_bps))
-            why = why if capped == target else f"REMB {fb.remb_bps / 1e6:.2f} Mbit/s"
+            why = why if capped == target else f"{why}, REMB {fb.remb_bps / 1e6:.2f} Mbit/s"
             target = capped
         self.last_feedback = fb
         target = min(max(target, self.min_bps), self.max_bps)
