@@ -44,8 +44,9 @@ def test_a_remb_says_how_far_not_whether_and_the_frame_rate_goes_last():
     ctl = VideoRateControl(SIZE, 30.0, start_bps=4e6, loss_redundant=None)
     d, t = _run(ctl, 0.0, 5.0, loss=0.0, remb_bps=1e6)  # clean: a low REMB alone does nothing
     assert d.bitrate_bps >= 4e6
-    d, t = _run(ctl, t, t + 0.5, loss=0.2, remb_bps=1.5e6)  # congested: down to the REMB
-    assert d.bitrate_bps == 1.5e6
+    before = ctl.bitrate_bps
+    d, t = _run(ctl, t, t + 0.5, loss=0.2, remb_bps=1.5e6)  # congested: towards the REMB
+    assert d.bitrate_bps == max(1.5e6, before / 2) < 0.7 * before
     d, t = _run(ctl, t, t + 60.0, loss=0.4)
     assert d.bitrate_bps == ctl.min_bps and d.scale == ctl.scales[-1] and d.fps_divisor >= 2
 

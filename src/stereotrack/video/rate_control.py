@@ -13,8 +13,9 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   a full queue, takes the bitrate lower);
 * **clean** (queueing under ``queue_s / 2``, loss under ``loss_low``) for ``clean_s``: the
   bitrate times ``increase`` (1.15), up to ``max_bps``. A REMB (the receiver's delay-based
-  estimate) says how far down when congested, never whether (aiortc's, on a jittery link,
-  stays far below what the link carries), and never below ``delay_floor_bps``;
+  estimate) says how far down when congested (at most halved per step), never whether
+  (aiortc's, on a jittery link, stays far below what the link carries), and never below
+  ``delay_floor_bps``;
 * **warm-up**: no decrease in the first ``warmup_s`` of reports (the connection's first
   key frame and set-up look like a queue);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
@@ -207,7 +208,8 @@ class VideoRateControl:
             self._t_clean_since = None
         if congested and fb.remb_bps is not None and fb.remb_bps > 0 and target < self.bitrate_bps:
             # how far down: the receiver's estimate, if lower (delay-based: not below the floor)
-            capped = min(target, max(fb.remb_bps, self.delay_floor_bps))
+            capped = min(target, max(fb.remb_bps, self.delay_floor_bps,
+                                     self.bitrate_bps * 0.5))  # at most halved per step
             why = why if capped == target else f"{why}, REMB {fb.remb_bps / 1e6:.2f} Mbit/s"
             target = capped
         self.last_feedback = fb
