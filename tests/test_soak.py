@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import importlib.util
 
+import numpy as np
+
 import pytest
 
 from stereotrack.errors import InvalidInputError
@@ -69,3 +71,55 @@ def test_a_short_soak_survives_each_fault_once(tmp_path):
         assert d[key]["start"] > 0 and d[key]["end"] > 0, d[key]
         assert {"cell", "soak", "station", "writer"} <= set(d[key]["by_process"]), d[key]
     assert d["failures"] == [] and d["passed"], context
+
+
+def _leader_trace(cell, t_s, stops_s, resume_after_s=5.0):
+    """A leader moving its first two axes at 0.05 rad/s, braking to rest over 0.3 s from 0.1 s
+    after each stop, moving again ``resume_after_s`` later: rows (t, q_actual, q_command)."""
+    v = np.full_like(t_s, 0.05)
+    for ts in stops_s:
+        braking = (t_s >= ts + 0.1) & (t_s < ts + 0.4)
+        v[braking] = 0.05 * (ts + 0.4 - t_s[braking]) / 0.3
+        v[(t_s >= ts + 0.4) & (t_s < ts + resume_after_s)] = 0.0
+    travel = np.concatenate([[0.0], np.cumsum(v[1:] * np.diff(t_s))])
+    q = np.tile(np.radians(cell.leader.start_deg), (len(t_s), 1))
+    q[:, 0] += travel
+    q[:, 1] -= 0.5 * travel
+    return np.column_stack([t_s, q, q])
+
+
+def test_the_dead_man_check_judges_each_stop_from_the_trace_file_as_from_the_whole_trace(
+        tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from stereotrack.cell import load_cell_file
+    from stereotrack.cell.dead_man import StopEvent
+    from stereotrack.remote.stop_figures import stop_figures, worst
+    from stereotrack.soak import trace_file
+    from stereotrack.soak.checks import dead_man_check
+    from stereotrack.soak.processes import ControllerRun
+
+    monkeypatch.setattr(trace_file, "CHUNK_ROWS", 997)  # windows across the chunks' edges
+    cell = load_cell_file(None)
+    t0 = 5000.0  # the rows on the perf_counter clock, the stops on the dead-man's (since t0)
+    t = np.arange(0.0, 300.0, 0.02)
+    stops_s = [40.0, 123.45, 250.0]
+    rows = _leader_trace(cell, t, stops_s)
+    tf = trace_file.TraceFile(tmp_path / "leader-trace-000.f64", rows.shape[1])
+    on_perf_counter = rows.copy()
+    on_perf_counter[:, 0] += t0
+    for k in range(0, len(rows), 10):  # as the controller's progress sends them
+        tf.append(on_perf_counter[k:k + 10])
+    assert tf.rows == len(rows)
+    resumes = tuple(s + 5.0 for s in stops_s)
+    status = SimpleNamespace(t0_s=t0, stops=tuple((s, "stale") for s in stops_s),
+                             resumes_s=resumes)
+    dm = dead_man_check(cell, status, [ControllerRun("leader", 1, 0.0, trace=tf)])
+    whole = stop_figures(cell, cell.leader_robot(), rows,
+                         [StopEvent(s, "stale") for s in stops_s], list(resumes))
+    w = worst(whole)
+    assert dm.stops == dm.judged == len(whole) == 3
+    assert dm.worst_distance_m == pytest.approx(w["worst_distance_m"], rel=1e-12)
+    assert dm.braking_bound_m == pytest.approx(w["braking_bound_m"], rel=1e-12)
+    assert dm.worst_distance_m > 0 and dm.beyond == [f.to_dict() for f in whole
+                                                      if not f.within_bound]

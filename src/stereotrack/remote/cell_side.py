@@ -31,6 +31,11 @@ __all__ = ["RemoteCellRecord", "attach_remote", "serve_simulated_cell"]
 
 log = logging.getLogger(__name__)
 
+APPLIED_KEPT = 200_000
+"""Set-points kept applied by the simulated cell (its demo's command latency): two tuples each,
+about 240 bytes; at the station's 50 a second, some 43 MB in an hour (a soak's cell grew by
+46 MB over one before the real cell kept none)."""
+
 
 @dataclass(frozen=True)
 class RemoteCellRecord:
@@ -50,10 +55,13 @@ class RemoteCellRecord:
 
 
 def attach_remote(cell: Any, sessions: Any, session: Any, remote: RemoteOperatorInput, *,
-                  image: bool = True) -> tuple[AppliedRecorder, CellLink]:
-    """The leader's planner wrapped (:class:`AppliedRecorder`) and the link (not started)."""
+                  image: bool = True, keep_applied: int = APPLIED_KEPT
+                  ) -> tuple[AppliedRecorder, CellLink]:
+    """The leader's planner wrapped (:class:`AppliedRecorder`, keeping the first
+    ``keep_applied`` set-points applied and when: the simulated cell's figures; 0 on the real
+    cell, which runs for hours and reports none of them) and the link (not started)."""
     remote.attach(sessions.drive)
-    recorder = AppliedRecorder(sessions.drive, remote)
+    recorder = AppliedRecorder(sessions.drive, remote, keep=keep_applied)
     sessions.leader.planner = recorder
     link = CellLink(session, cell, remote, recorder, lambda: snapshot_of(sessions),
                     image=image)
@@ -160,7 +168,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     watch = _watch(session, security)
     try:
         def wire(sessions: Any, stack: Any) -> None:
-            _, link = attach_remote(cell, sessions, session, remote, image=image)
+            _, link = attach_remote(cell, sessions, session, remote, image=image,
+                                    keep_applied=0)
             stack.enter_context(link)
 
         summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,

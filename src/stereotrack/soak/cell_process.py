@@ -87,7 +87,8 @@ def cell_main(cell: Any, endpoint: str, ports: tuple[int, int], folder: str,
     lock = threading.Lock()
 
     def wire(sessions: Any, stack: Any) -> None:
-        applied, link = attach_remote(cell, sessions, session, remote, image=False)
+        applied, link = attach_remote(cell, sessions, session, remote, image=False,
+                                      keep_applied=0)  # as cell run: none kept
         stack.enter_context(link)
         wired.update(sessions=sessions, applied=applied)
 

@@ -35,6 +35,7 @@ import socket
 import time
 from typing import Any, NamedTuple
 
+from stereotrack.soak.piece_check import read_piece, read_pieces
 from stereotrack.soak.waits import Waited, wait_for
 
 __all__ = ["BURST", "JUMP_S", "Verdict", "inject", "read_piece"]
@@ -63,20 +64,6 @@ class Verdict(NamedTuple):
     """Why not (empty when survived)."""
     cycles: dict[str, int]
     """Cell cycles each awaited state took."""
-
-
-def read_piece(path: str) -> tuple[bool, str, int]:
-    """(readable, why not, follower cycles in it) with the package's reader."""
-    from stereotrack.recording.reader import read_recording
-    from stereotrack.recording.schemas import cycle_topic
-
-    topic = cycle_topic("follower")
-    try:
-        rec = read_recording(path, topics={topic})
-    except Exception as exc:  # noqa: BLE001 (any reader failure is the verdict)
-        return False, f"{type(exc).__name__}: {exc}", 0
-    n = len(rec.messages.get(topic, []))
-    return n > 0, "" if n > 0 else "no follower cycle in it", n
 
 
 def _healthy(cell: Any, st: Any) -> str:
@@ -182,7 +169,7 @@ def inject(cell: Any, fault: Any, run_t_s: float) -> Verdict:
             j.wait("new_piece", lambda s: len(s.pieces) > pieces and s.writer_pid not in
                    (None, pid), 2500 if kind == "writer_killed" else 15000,
                    "recording into a new piece")
-            ok, why, _ = read_piece(path)
+            ok, why, _ = read_pieces([path])[0]
             if not ok:
                 j.fail(f"{path} not readable: {why}")
             if limit is not None and os.path.getsize(path) > limit:

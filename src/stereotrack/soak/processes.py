@@ -12,6 +12,7 @@ that the figures of a killed controller up to its last progress stay.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import multiprocessing as mp
@@ -20,13 +21,14 @@ import signal
 import socket
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from stereotrack.errors import StereotrackError
+from stereotrack.soak.trace_file import TraceFile
 
 __all__ = ["ControllerRun", "SoakCell"]
 
@@ -55,8 +57,9 @@ class ControllerRun:
     session: int = 0
     """The process's RSI session (a controller starts RSI again after it stopped)."""
     progress: Any = None
-    trace: list[Any] = field(default_factory=list)
-    """The leader's trace rows, as arrays of (t [s, perf_counter], q_actual, q_command)."""
+    trace: TraceFile | None = None
+    """The leader's trace rows (t [s, perf_counter], q_actual, q_command), on disk
+    (:mod:`stereotrack.soak.trace_file`: the soak's memory stays flat)."""
     killed: bool = False
     ended: bool = False
 
@@ -91,6 +94,7 @@ class SoakCell:
         self._collector: threading.Thread | None = None
         self._epoch_s = time.perf_counter()
         self._ending = False
+        self._traces = 0
 
     # -- start -------------------------------------------------------------------------------
     def start(self) -> None:
@@ -193,8 +197,13 @@ class SoakCell:
                     log.warning("soak: the %s controller's RSI stopped on its own (%s): the "
                                 "program starts it again", role, why)
                     self.unscheduled.append((role, why))
-                if role == "leader" and p.trace:  # as arrays: 104 bytes a row, not 400
-                    run.trace.append(np.array(p.trace, dtype=float))
+                if role == "leader" and p.trace:  # to disk: an hour's rows are 19 MB
+                    rows = np.array(p.trace, dtype=float)
+                    if run.trace is None:
+                        run.trace = TraceFile(self.folder / f"leader-trace-{self._traces:03d}"
+                                              ".f64", rows.shape[1])
+                        self._traces += 1
+                    run.trace.append(rows)
                 if p.final:
                     run.ended = True
             if not pipes:
@@ -263,13 +272,14 @@ class SoakCell:
         last = None
         try:
             if pipe is not None and self._procs["cell"].is_alive():
-                pipe.send(("stop",))
                 t_end = time.perf_counter() + 60.0
-                while time.perf_counter() < t_end and pipe.poll(5.0):
-                    tag, st = pipe.recv()
-                    last = st or last
-                    if tag == "done":
-                        break
+                with contextlib.suppress(EOFError, OSError):  # the cell died: its status is gone
+                    pipe.send(("stop",))
+                    while time.perf_counter() < t_end and pipe.poll(5.0):
+                        tag, st = pipe.recv()
+                        last = st or last
+                        if tag == "done":
+                            break
             if "station" in self._procs and self._procs["station"].is_alive():
                 self.station_command("stop")
         finally:

@@ -24,7 +24,8 @@ from typing import Any
 
 from stereotrack.errors import StereotrackError
 from stereotrack.soak.checks import beyond_limits, dead_man_check
-from stereotrack.soak.injectors import inject, read_piece
+from stereotrack.soak.injectors import inject
+from stereotrack.soak.piece_check import read_pieces
 from stereotrack.soak.processes import SoakCell
 from stereotrack.soak.report import SoakReport
 from stereotrack.soak.resources import sample_processes
@@ -98,7 +99,8 @@ def run_soak(cell: Any, duration_s: float, folder: Path, *, seed: int = 0,
         cycles = {}
     else:
         dm = dead_man_check(cell, status, soak.runs)
-        pieces = [(p, *read_piece(p)) for p in status.pieces]
+        pieces = [(p, *r) for p, r in zip(status.pieces, read_pieces(status.pieces),
+                                          strict=True)]
         cycles = {"follower": status.follower.datagrams, "leader": status.leader.datagrams}
     n_beyond, beyond = beyond_limits(soak.runs)
     return SoakReport(duration_s, seed, verdicts, n_beyond, beyond, dm, pieces, res_start,
