@@ -193,3 +193,30 @@ def test_pose_drive_moves_only_while_the_enabling_input_is_held(cell) -> None:  
     assert len(held_still) == 100  # every cycle of the release held
     assert len(drive.dead_man.stops) == 1 and drive.dead_man.stops[0].reason == "released"
     np.testing.assert_allclose(q, goal, atol=1e-12)  # the leg again from where it stopped
+
+
+def test_an_emulated_robot_that_never_took_the_stop_is_ended_by_the_drive():
+    """A robot whose answers all came late (the Stop among them; a loaded PC) and whose Timeout
+    is off would run on for its hour: the drive ends it and has its report (it waited 30 s per
+    robot for a report that never came, then killed the workers: Ctrl-C looked hung)."""
+    import socket
+
+    from stereotrack.calibration.rsi_live import _emulated_reports
+    from stereotrack.cell import load_cell_file
+    from stereotrack.cell.dry_run import emulator_config
+    from stereotrack.rsi.emulation.workers import emulator_workers
+
+    cell = load_cell_file(None)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as mute, \
+            emulator_workers(2, "test-no-stop") as workers:
+        mute.bind(("127.0.0.1", 0))  # a server that never answers: no Stop comes
+        mute.settimeout(120.0)
+        for w, spec in zip(workers, (cell.follower, cell.leader), strict=True):
+            w.start(replace(emulator_config(spec), timeout_packets=None), mute.getsockname(),
+                    3600.0, 0.0, spec.model)
+        for _ in range(20):  # both running
+            mute.recv(4096)
+        reports = _emulated_reports(workers)
+    assert set(reports) == {"follower", "leader"}
+    for r in reports.values():
+        assert r.stop_reason is None and r.cycles > 0 and r.valid_answers == 0, r

@@ -7,7 +7,6 @@ from __future__ import annotations
 import importlib.util
 
 import numpy as np
-
 import pytest
 
 from stereotrack.errors import InvalidInputError

@@ -153,6 +153,19 @@ def test_cell_calibrate_live_simulated_brakes_both_robots(tmp_path):
     assert_stopped(cal, status, BRAKED)
 
 
+def test_cell_calibrate_live_simulated_stopped_in_its_first_leg_ends_both_robots(tmp_path):
+    """Ctrl-C once the leader drives to its first pose: one line, 130, no traceback, and both
+    emulated robots ended (they took the Stop, or, whose answers came late, were ended by the
+    drive), none waited on for a report that never comes nor killed."""
+    cell = _local_cell(tmp_path)
+    with Command("-v", "cell", "calibrate", str(cell), "--live", "--simulated") as cal:
+        cal.wait_for("calibration pose 0: leg of")
+        status = cal.interrupt()
+    assert_stopped(cal, status, BRAKED)
+    text = cal.text()
+    assert "gave no report" not in text and "killed" not in text, text
+
+
 def test_cell_run_remote_simulated_brakes_the_simulated_cell(tmp_path):
     cell = _local_cell(tmp_path)
     with Command("cell", "run", str(cell), "--remote", f"udp/127.0.0.1:{free_port()}",

@@ -115,6 +115,37 @@ def _robot_figures(summary: Any, report: Any) -> dict[str, Any]:
     return out
 
 
+REPORT_GRACE_S = 2.0
+"""After the server's loop, an emulated robot that took its Stop has ended within a few cycles;
+one that has not reported by then is ended by the drive (its answers came late on a loaded PC,
+the Stop among them, and its Timeout is off: it would run on for its hour)."""
+
+
+def _emulated_reports(workers: list[Any]) -> dict[str, Any]:
+    """The emulated robots' reports (module docstring), each within :data:`REPORT_GRACE_S` of
+    the server's end or ended then; a robot without a report is said once (figures only)."""
+    from stereotrack.errors import StereotrackError
+
+    roles = dict(zip(("follower", "leader"), workers, strict=True))
+    t_end = time.perf_counter() + REPORT_GRACE_S
+    ended = []
+    for role, w in roles.items():
+        if not w.reported(max(0.0, t_end - time.perf_counter())):
+            w.end_run()
+            ended.append(role)
+    reports: dict[str, Any] = {}
+    for role, w in roles.items():
+        try:
+            reports[role] = w.result(30.0)
+        except StereotrackError as exc:
+            log.warning("the emulated %s gave no report: %s", role, exc)
+            continue
+        if role in ended:
+            log.warning("the emulated %s had not taken the server's Stop (%d late answers): "
+                        "ended by the drive", role, reports[role].late)
+    return reports
+
+
 def run_live_rsi(cell: Any, poses: list[PlannedPose], source: ImageSource, *,
                  follower: Any, leader: Any, emulated: bool = True, operator: Any = None,
                  local: bool = False, settings: RsiLiveSettings | None = None) -> RsiLiveDrive:
@@ -205,11 +236,7 @@ def run_live_rsi(cell: Any, poses: list[PlannedPose], source: ImageSource, *,
         coordinator.halt()
         coordinator.join(5.0)
         if workers is not None:
-            for role, w in zip(("follower", "leader"), workers, strict=True):
-                try:
-                    reports[role] = w.result(30.0)
-                except Exception as exc:  # noqa: BLE001 - figures only; the drive's verdict stands
-                    log.warning("the emulated %s gave no report: %s", role, exc)
+            reports = _emulated_reports(workers)
     raise_if_stopped()  # Ctrl-C: both robots braked to rest; no solve on part of the poses
     robots = {role: _robot_figures(sess.stats.summary(sess.link), reports.get(role))
               for role, sess in sessions.items()}
