@@ -19,7 +19,9 @@ A coordinator thread (:mod:`stereotrack.calibration.live_coordinator`) releases 
 takes a picture at each pose once both robots stand at rest, with the joints of their last
 datagrams (AIPos, not the commands), and stops the drive with :class:`LiveDriveError` on stale
 or missing data, a fault, a lost enabling input or robots that do not come to rest; either way
-the server then brakes both robots to rest and sends Stop. The poses are planned and checked
+the server then brakes both robots to rest and sends Stop (an emulated robot that has not
+taken it :data:`REPORT_GRACE_S` after the server's end, its answers late on a loaded PC, is
+ended by the drive: its Timeout is off). The poses are planned and checked
 within the correction windows (:mod:`stereotrack.calibration.rsi_poses`). The emulated
 controllers run without their Timeout unless ``emulated_timeout`` (a loaded machine's late
 answers are counted, not fatal); the real ones keep theirs.
