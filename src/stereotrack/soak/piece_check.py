@@ -1,11 +1,11 @@
 """Reading the soak's recording pieces back with the package's reader, in a process of its own.
 
 :func:`read_piece` opens a piece with :func:`stereotrack.recording.reader.read_recording` (the
-follower's cycles: each message decoded, about 1.3 kB of Python objects a cycle, 250 a second):
-30 MB for a piece of 90 s, measured; some 200 MB for ten minutes. Read in the soak's process, that
-moment stayed in its resident memory (freed, not given back: the allocator keeps its arenas),
-and grew with the longest piece read. :func:`read_pieces` therefore reads in a short-lived
-child process (spawned with the stop signals blocked, :func:`stereotrack.stopping.
+follower's cycles, each message decoded and kept until the count is taken). Read in the soak's
+process, that stayed in its resident memory (freed, not given back to the system): measured,
+29 MB more after reading a piece of 1.5 or 6 minutes, 65 MB more after one of 9 minutes, so
+that an hour's soak grew with its longest piece. :func:`read_pieces` therefore reads in a
+short-lived child process (spawned with the stop signals blocked, :func:`stereotrack.stopping.
 start_worker`) that ends after the pieces: the soak's memory stays flat, the verdict is the
 reader's own.
 """
