@@ -7,10 +7,9 @@ TLS over QUIC datagrams and access control: the demo's default) and off (``--ins
 The safety figures are asserted alike. The flow is not: QUIC's congestion control takes the
 cut and the freeze for congestion (its window at the minimum, its round-trip estimate inflated
 by the 2 s freeze, the sender paced down) and lets set-points through again only slowly, so
-that over QUIC, measured on this machine, about half as many set-points reach the leader in
-this run (74-79 applied against 165 plain), the cut and the freeze run into one stop, and the
-images come later (age p50 340-370 ms against 250 ms). (The long runs are the CLI's:
-``stereotrack station --demo``.)"""
+that over QUIC fewer set-points reach the leader in this run, the cut and the freeze may run
+into one stop, and the images come later. (The long runs are the CLI's: ``stereotrack station
+--demo``.)"""
 
 from __future__ import annotations
 
