@@ -80,8 +80,9 @@ def test_each_display_mode_draws_its_eyes_and_the_choice_is_kept():
         browser.wait_for("!window.__before_reload && window.stationPicture && "
                          "window.stationPicture.state.drawn > 2", 60)
         assert picture_state(browser)["mode"] == "anaglyph"
-        assert not browser.evaluate("getComputedStyle(document.getElementById('mono'))"
-                                    ".display !== 'none'")
+        # stereo once the stream's stats say two eyes (a loaded machine: a while after drawing)
+        browser.wait_for("getComputedStyle(document.getElementById('mono')).display === 'none'",
+                         30)
         # the picture is the page's main element: wider than everything else on it
         width = browser.evaluate("document.getElementById('picture').getBoundingClientRect()"
                                  ".width")
