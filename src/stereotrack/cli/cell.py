@@ -201,7 +201,7 @@ def _run(args: argparse.Namespace) -> int:
         endpoint = parse_endpoint(args.remote, "--remote")
         video = None
         if args.video is not None:
-            from stereotrack.remote.cell_video import VideoSpec
+            from stereotrack.video.video_spec import VideoSpec
 
             # the cell file's camera (size, eyes, rate); on one machine, loopback candidates
             video = VideoSpec(args.video, None, loopback=any(

@@ -60,7 +60,7 @@ def attach_remote(cell: Any, sessions: Any, session: Any, remote: RemoteOperator
     """The leader's planner wrapped (:class:`AppliedRecorder`, keeping the first
     ``keep_applied`` set-points applied and when: the simulated cell's figures; 0 on the real
     cell, which runs for hours and reports none of them) and the link (not started);
-    ``video``: a :class:`~stereotrack.remote.cell_video.VideoSpec` (None: the JPEG image)."""
+    ``video``: a :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image)."""
     remote.attach(sessions.drive)
     recorder = AppliedRecorder(sessions.drive, remote, keep=keep_applied)
     sessions.leader.planner = recorder
@@ -157,7 +157,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     figures; with the robots over RSI, ``failure``: why the run did not do its job, or None).
     ``realtime`` (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's
     settings (the simulated cell's control loop takes the priority); ``video``: a
-    :class:`~stereotrack.remote.cell_video.VideoSpec` (None: the JPEG image)."""
+    :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image)."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 

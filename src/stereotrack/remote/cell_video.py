@@ -13,63 +13,16 @@ from __future__ import annotations
 import logging
 import time
 from collections import Counter
-from dataclasses import dataclass
 from typing import Any
 
 from stereotrack.remote.codec import MessageDroppedError
 from stereotrack.remote.keys import LinkKeys
 from stereotrack.remote.video_codec import VideoAnswer, decode_video, encode_video
+from stereotrack.video.video_spec import VideoSpec
 
-__all__ = ["CellVideo", "VideoSpec", "open_in_process", "open_video_sender"]
+__all__ = ["CellVideo", "open_video_sender"]
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class VideoSpec:
-    """The cell's video: its source (``synthetic``, ``simulated``, a device, a GStreamer
-    pipeline, ``module:factory``: :func:`stereotrack.video.open_source.open_source`), one
-    eye's size, the eyes, the rate; the encoder's start and highest bitrate; ``loopback``:
-    127.0.0.1 among the ICE candidates (a demo on one machine); ``nice``: the video
-    process's (:mod:`stereotrack.video.sender_process`)."""
-
-    source: str = "synthetic"
-    size_px: tuple[int, int] | None = (640, 480)
-    eyes: int | None = None
-    """None: the cell file's rig's (or 2)."""
-    fps: float | None = None
-    """None: the cell file's rig's (or 30)."""
-    start_bps: float = 4e6
-    max_bps: float = 6e6
-    loopback: bool = False
-    nice: int = 5
-
-
-def _open_source(spec: VideoSpec, cell: Any, joints: Any) -> Any:
-    try:
-        from stereotrack.video.open_source import open_source
-    except ImportError:  # only the synthetic source without it
-        open_source = None
-    if open_source is not None:
-        return open_source(spec.source, size_px=spec.size_px, eyes=spec.eyes, fps=spec.fps,
-                           cell=cell, joints=joints)
-    if spec.source != "synthetic":
-        from stereotrack.errors import InvalidInputError
-
-        raise InvalidInputError("--video", "synthetic (no other source in this build)",
-                                repr(spec.source))
-    from stereotrack.video.synthetic_source import SyntheticSource
-
-    return SyntheticSource(spec.size_px or (640, 480), spec.eyes or 2, spec.fps or 30.0)
-
-
-def open_in_process(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:
-    """The :class:`~stereotrack.video.rtc_sender.VideoSender` of ``spec`` in this process (not
-    started); ``joints()``: the follower's measured joints (the simulated camera's)."""
-    from stereotrack.video.rtc_sender import VideoSender
-
-    return VideoSender(_open_source(spec, cell, joints), start_bps=spec.start_bps,
-                       max_bps=spec.max_bps, loopback=spec.loopback)
 
 
 def open_video_sender(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:

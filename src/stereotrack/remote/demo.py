@@ -274,7 +274,7 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
     endpoint = f"{proto}/127.0.0.1:{port}{rel}"
     video = None
     if options.video is not None:
-        from stereotrack.remote.cell_video import VideoSpec
+        from stereotrack.video.video_spec import VideoSpec
 
         video = VideoSpec(options.video, tuple(options.video_size), loopback=True)
     proc = ctx.Process(target=_cell_main, args=(cell, endpoint, ready, stop, out, options.image,

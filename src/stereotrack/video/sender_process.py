@@ -53,7 +53,7 @@ def child_main(fd: int) -> None:
 
 
 def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
-    from stereotrack.remote.cell_video import open_in_process
+    from stereotrack.video.video_spec import open_in_process
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s video %(name)s: %(message)s")
     lock = threading.Lock()
@@ -112,7 +112,7 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
 
 
 class VideoSenderProcess:
-    """Module docstring. Args: spec: the :class:`~stereotrack.remote.cell_video.VideoSpec`;
+    """Module docstring. Args: spec: the :class:`~stereotrack.video.video_spec.VideoSpec`;
     cell: the cell file; joints: ``() -> q`` (None: the source needs none)."""
 
     def __init__(self, spec: Any, cell: Any = None, joints: Any = None,
