@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import pytest
+from station_page_harness import FakeSession
 
 from stereotrack.view.browser import find_chromium
 
@@ -33,31 +34,6 @@ window.__pad = {id: "scripted pad", connected: true, index: 0, mapping: "standar
 window.__pads = [window.__pad];
 navigator.getGamepads = () => window.__pads;
 """
-
-
-class _Pub:
-    def __init__(self, key, sent):
-        self.key, self.sent = key, sent
-
-    def put(self, payload):
-        self.sent.append((self.key, bytes(payload)))
-
-    def undeclare(self):
-        pass
-
-
-class FakeSession:
-    """Records what the station publishes; subscribers are never called (the test feeds the
-    station's receive directly)."""
-
-    def __init__(self):
-        self.sent = []
-
-    def declare_publisher(self, key, **_):
-        return _Pub(key, self.sent)
-
-    def declare_subscriber(self, key, callback):
-        return _Pub(key, [])
 
 
 def _jpeg(rgb=(200, 30, 30)):
