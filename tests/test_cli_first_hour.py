@@ -158,11 +158,12 @@ def test_simulate_out_has_the_settings_and_the_clearance(tmp_path, capsys) -> No
 def test_the_wall_time_of_a_run_excludes_the_compile(monkeypatch) -> None:
     """simulate() loads the compiled loop before it starts its clock."""
     import stereotrack.fast.follower as follower
+    import stereotrack.fast.sim_loop as sim_loop
     from stereotrack.sim import SimConfig, simulate
 
     calls = []
-    real = follower.warm_follower_loop
-    monkeypatch.setattr(follower, "warm_follower_loop", lambda: calls.append(1) or real())
+    real = sim_loop.warm_follower_loop
+    monkeypatch.setattr(sim_loop, "warm_follower_loop", lambda: calls.append(1) or real())
     simulate(SimConfig(scenario="static", duration_s=0.1))
     assert calls == [1]
     from stereotrack.fast.sim_loop import _follower_angles_kernel

@@ -33,7 +33,7 @@ from stereotrack.fast.layout import (
 )
 from stereotrack.fast.workspace import OUT_ANGLE, OUT_ERROR, OUT_M, borrowed
 
-__all__ = ["FastFollowerRun", "run_follower_fast", "warm_follower_loop"]
+__all__ = ["FastFollowerRun", "run_follower_fast"]
 
 
 class FastFollowerRun(NamedTuple):
@@ -142,23 +142,3 @@ def run_follower_fast(
             progress(k0, K)
         follower_kernel(*args, k0, min(k0 + chunk, K), *run)
     return run
-
-
-def warm_follower_loop() -> None:
-    """Compile (or load from the cache) the simulator's loop kernels now (this loop and the
-    one that also computes the angle errors, stereotrack.fast.sim_loop), on a one-cycle run of
-    the KR 16-2: a caller that times a run calls this first, so its wall time is the run's and
-    not the compiler's (the kernels' types do not depend on the robot)."""
-    from stereotrack.fast import sim_loop
-
-    if follower_kernel.signatures and sim_loop._follower_angles_kernel.signatures:
-        return
-    from stereotrack.robot import load_robot
-    from stereotrack.tasks import make_task
-
-    robot = load_robot("kr16_2")
-    q = 0.5 * (robot.lower_rad + robot.upper_rad)
-    controller = PointingController(robot, make_task("stereographic"))
-    p = np.array([[2.0, 0.5, 1.0]])
-    run_follower_fast(controller, q, p)
-    sim_loop.run_follower_with_angles_fast(controller, q, p, None, np.vstack([p, p]))

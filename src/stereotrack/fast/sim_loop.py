@@ -47,7 +47,7 @@ from stereotrack.robot import Robot
 from stereotrack.tasks import make_task
 
 __all__ = ["RowStreams", "SafeFollowerRun", "angle_errors_fast", "run_follower_with_angles_fast",
-           "run_safe_follower_fast"]
+           "run_safe_follower_fast", "warm_follower_loop"]
 
 
 class SafeFollowerRun(NamedTuple):
@@ -288,3 +288,23 @@ def run_safe_follower_fast(
         _angle_errors_kernel(pointing.params, work, run.q_rad[K:], P_true[K:],
                              run.angle_error_rad[K:])
     return run
+
+
+def warm_follower_loop() -> None:
+    """Compile (or load from the cache) the simulator's loop kernels now (this loop and the
+    one that also computes the angle errors, this module's), on a one-cycle run of
+    the KR 16-2: a caller that times a run calls this first, so its wall time is the run's and
+    not the compiler's (the kernels' types do not depend on the robot)."""
+    from stereotrack.fast.follower import follower_kernel, run_follower_fast
+
+    if follower_kernel.signatures and _follower_angles_kernel.signatures:
+        return
+    from stereotrack.robot import load_robot
+    from stereotrack.tasks import make_task
+
+    robot = load_robot("kr16_2")
+    q = 0.5 * (robot.lower_rad + robot.upper_rad)
+    controller = PointingController(robot, make_task("stereographic"))
+    p = np.array([[2.0, 0.5, 1.0]])
+    run_follower_fast(controller, q, p)
+    run_follower_with_angles_fast(controller, q, p, None, np.vstack([p, p]))

@@ -262,7 +262,7 @@ def simulate(
     """Run one scenario; see the module docstring. ``wall_time_s`` excludes the one-time
     compile (or cache load) of the compiled loop."""
     if not config.avoid:
-        from stereotrack.fast.follower import warm_follower_loop
+        from stereotrack.fast.sim_loop import warm_follower_loop
 
         warm_follower_loop()
     started = time.perf_counter()
