@@ -152,3 +152,57 @@ def test_device_input_reads_the_enabling_button_and_a_lost_device():
     pad.plugged = False
     with pytest.raises(InputLostError, match="stopped answering"):
         dev.sample(0.008)
+
+
+class Steady:
+    """Fresh 0.1 m/s set-points along x, whenever asked."""
+
+    def __init__(self):
+        self.n = 0
+
+    def sample(self, t_s):
+        self.n += 1
+        return sample([0.1, 0, 0], t_s, self.n)
+
+    def close(self):
+        pass
+
+
+def _tool_speeds(drive, leader, q, t0, cycles):
+    """Apply the drive's steps for ``cycles`` from t0: the tool speed [m/s] of each step."""
+    speeds = []
+    for k in range(cycles):
+        step = drive.plan(q, t0 + k * T)
+        q_next = q + np.asarray(step)
+        speeds.append(np.linalg.norm(leader.camera_pose(q_next)[0] - leader.camera_pose(q)[0]) / T)
+        q = q_next
+    return q, np.array(speeds)
+
+
+@pytest.mark.parametrize("gap_s", [2.0, 0.05])
+def test_after_a_hold_the_leader_regains_speed_at_the_operators_acceleration(gap_s):
+    """The session held the leader (its RSI began anew: no plan calls, the arm at rest) while the
+    operator kept asking for 0.1 m/s: it starts again from rest at a_sp, never at once."""
+    cell = default_cell_file()
+    leader = cell.leader_robot()
+    a_sp = 2.0
+    drive = LeaderDrive(leader, Steady(), T, DeadMan(0.2, 0.5, a_sp, T))
+    q = np.radians(cell.leader.start_deg)
+    q, before = _tool_speeds(drive, leader, q, 0.0, 100)
+    assert before[-1] == pytest.approx(0.1, rel=0.05)  # up to speed, ramped at a_sp
+    assert np.all(np.diff(before) <= a_sp * T * 1.05 + 1e-6)
+    t_resume = 100 * T + gap_s  # the arm stood still over the gap (or braked part way)
+    _, after = _tool_speeds(drive, leader, q, t_resume, 60)
+    assert after[0] <= a_sp * T * 1.05 + 1e-6
+    assert np.all(np.diff(after) <= a_sp * T * 1.05 + 1e-6)
+    assert after[-1] == pytest.approx(0.1, rel=0.05)
+
+
+def test_a_late_cycle_is_no_hold_the_leader_keeps_its_speed():
+    cell = default_cell_file()
+    leader = cell.leader_robot()
+    drive = LeaderDrive(leader, Steady(), T, DeadMan(0.2, 0.5, 2.0, T))
+    q = np.radians(cell.leader.start_deg)
+    q, _ = _tool_speeds(drive, leader, q, 0.0, 100)
+    _, after = _tool_speeds(drive, leader, q, 100 * T + T, 5)  # one cycle late: 2 T apart
+    assert after[0] == pytest.approx(0.1, rel=0.05)

@@ -12,7 +12,11 @@ time = sender time + c; 0 on site, estimated over a remote link):
   safety layer brakes it to rest within its acceleration bound; it stays at rest until a fresh,
   enabled sample comes, and then starts again from zero velocity;
 * otherwise the set-point, with its speed clipped to ``max_speed_m_s`` and its change per cycle
-  to ``max_accel_m_s2`` T (a jump in the set-points is limited, never passed on).
+  to ``max_accel_m_s2`` T (a jump in the set-points is limited, never passed on);
+* when the leader was held by something else (its RSI began anew, a stale joint reading: the
+  leader drive was not asked for cycles), :meth:`DeadMan.from_rest` starts the set-point's ramp
+  again from zero, as after a stop: the leader gains speed again at ``max_accel_m_s2``, never
+  at its joints' acceleration bound (the dead-man's braking bound assumes the former).
 
 Every stop is recorded (:class:`StopEvent`: when, why), for the log and the report.
 """
@@ -69,6 +73,11 @@ class DeadMan:
             self.stops.append(StopEvent(t_s, reason))
             log.warning("operator input: %s at t = %.3f s: the leader stops", reason, t_s)
         self._moving = False
+        self._v = np.zeros(3)
+
+    def from_rest(self) -> None:
+        """The leader was held by something else (module docstring): the ramp starts from
+        zero velocity again; not a stop (nothing recorded, the input still counts)."""
         self._v = np.zeros(3)
 
     def update(self, sample: OperatorSample | None, t_s: float) -> np.ndarray | None:

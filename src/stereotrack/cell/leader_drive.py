@@ -14,6 +14,11 @@ answer (:class:`stereotrack.rsi.pc.session.FollowerSession` with this planner). 
 makes the session hold: the safety layer brakes every joint to rest within the acceleration
 bound. An input device that fails is a stop, said once in the log, never an exception out of
 the control loop (:class:`~stereotrack.cell.operator_input.InputLostError`).
+
+A gap between two calls longer than ``HELD_AFTER_PERIODS`` T means the session held the leader
+(its RSI began anew, a stale reading; its safety layer braked it): the dead-man's ramp starts
+again from rest (:meth:`~stereotrack.cell.dead_man.DeadMan.from_rest`), so the leader regains
+speed at the operator's acceleration, not at its joints' bound.
 """
 
 from __future__ import annotations
@@ -29,6 +34,9 @@ from stereotrack.errors import StereotrackError
 __all__ = ["LeaderDrive"]
 
 log = logging.getLogger(__name__)
+
+HELD_AFTER_PERIODS = 2.5
+"""A gap between plan calls this many periods long: the leader was held (module docstring)."""
 
 
 class LeaderDrive:
@@ -59,12 +67,17 @@ class LeaderDrive:
         self._arm = ResolvedRateLeader(leader, q_home,  # type: ignore[arg-type]
                                        speed_limit_fraction=speed_fraction,
                                        workspace_world_m=workspace_world_m)
+        self._t_last: float | None = None
+        """The previous call's time [s]."""
 
     def plan(self, q_rad: np.ndarray, t_s: float) -> list[float] | None:
         """The joint step for this cycle, or None: hold (brake to rest)."""
         t = t_s - self.t0_s
         if self.lost is not None:
             return None
+        if self._t_last is not None and t - self._t_last > HELD_AFTER_PERIODS * self.period_s:
+            self.dead_man.from_rest()  # the session held the leader (module docstring)
+        self._t_last = t
         try:
             sample = self.operator.sample(t)
         except InputLostError as exc:
@@ -82,3 +95,4 @@ class LeaderDrive:
             log.warning("leader drive: %s: holding", exc)
             return None
         return (state.q_rad - q_rad).tolist()
+
