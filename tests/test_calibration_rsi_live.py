@@ -6,6 +6,7 @@ asserted; the late packets are counted, not judged."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -131,6 +132,29 @@ def test_pose_drive_follows_the_minimum_jerk_leg(cell) -> None:  # noqa: ANN001
     assert np.all(np.abs(s) <= v * 0.004 + 1e-12)  # within the speed bound, never beyond
     assert np.all(np.abs(np.diff(s, axis=0)) <= 5 * robot.speed_limit_rad_s * 0.004**2)
     assert drive.arrived_at_s() is not None and smooth_step(1.0) == 1.0
+
+
+def test_pose_drive_ends_a_leg_on_the_pose_even_when_the_robot_lost_steps(cell) -> None:  # noqa: ANN001
+    """Steps the robot did not take (a rollback after its Delay rose) leave the command short of
+    the pose at the leg's end: the drive drives on from there, never holds short of it."""
+    robot = cell.leader_robot()
+    q0 = np.radians(cell.leader.start_deg)
+    goal = q0 + np.radians([20, -10, 5, 30, 0, -15])
+    v = robot.speed_limit_rad_s
+    drive = PoseDrive(robot, 0.004, goal[None], q0[None], np.zeros((1, 3)),
+                      speed_limit_rad_s=v, accel_limit_rad_s2=5 * v, speed_fraction=1.0)
+    drive.release(0)
+    q = q0.copy()
+    for k in range(20000):
+        step = drive.plan(q, 0.004 * k)
+        if step is None:
+            break
+        k_end = int(math.ceil(drive._T / 0.004))  # the first leg's last cycle
+        if k % 7 == 3 or k_end - 5 <= k <= k_end:
+            continue  # lost: the command stays where it was
+        q = q + np.clip(np.array(step), -v * 0.004, v * 0.004)  # the safety layer's clamp
+    assert drive.arrived_at_s() is not None
+    np.testing.assert_allclose(q, goal, atol=1e-6)
 
 
 def test_cli_live_refusals(tmp_path, capsys) -> None:  # noqa: ANN001

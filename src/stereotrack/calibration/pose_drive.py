@@ -11,8 +11,11 @@ of the leg at t = k T, whenever its datagram arrives: the arrival's jitter is no
 (peak speed 1.875 |dq| / T and peak acceleration 5.77 |dq| / T^2 of the path at the share f of
 the safety layer's speed and acceleration bounds). The answer to cycle k carries the step
 q_ref((k + 1) T) - q_cmd from the leader's last command q_cmd (the session's safety layer), which
-clamps it as every command; once the leg's time is over the drive holds (the safety layer keeps
-the leader at rest) until the next release.
+clamps it as every command; once the leg's time is over and the command stands on q_j (within
+``ARRIVED_RAD``) the drive holds (the safety layer keeps the leader at rest) until the next
+release. A command short of q_j at the leg's end (steps the robot did not take: a rollback after
+its Delay rose, a clamp) starts the leg again from where the command is: the pictures are taken
+at the planned poses, never where a leg happened to stop.
 
 With a ``dead_man`` (the real cell), every cycle first asks the operator's input through it
 (:class:`~stereotrack.cell.dead_man.DeadMan`: the enabling button held, fresh samples); on a
@@ -41,6 +44,8 @@ __all__ = ["PoseDrive", "smooth_step"]
 log = logging.getLogger(__name__)
 
 _MIN_LEG_S = 0.3
+ARRIVED_RAD = 1e-6
+"""The command stands on the pose: every joint within this of it."""
 
 
 def smooth_step(x: float) -> float:
@@ -99,6 +104,7 @@ class PoseDrive:
         self._offset_from = np.zeros(3)
         self._offset_now = np.zeros(3)
         self._t_end: float | None = None
+        self._path_over = False
 
     # -- the coordinator's side (another thread) -----------------------------------------------
     @property
@@ -113,6 +119,7 @@ class PoseDrive:
             self._released = True
             self._t0 = None
             self._t_end = None
+            self._path_over = False
             self.follower_goal_rad = self.goals_q[self._index].copy()
 
     def arrived_at_s(self) -> float | None:
@@ -136,6 +143,12 @@ class PoseDrive:
             if j < 0 or self._t_end is not None:
                 return None
             q_cmd = self._command(q_rad)
+            if self._path_over:  # the last step went out: did the command reach the pose?
+                self._path_over = False
+                if np.max(np.abs(self.poses_q[j] - q_cmd)) <= ARRIVED_RAD:
+                    self._t_end = t_s
+                    return None
+                self._released = True  # short of it: the leg again, from here
             if self._released:
                 self._released = False
                 self._t0, self._q0, self._k = t_s, q_cmd.copy(), 0
@@ -146,7 +159,7 @@ class PoseDrive:
             x = self._k * self.period_s / self._T
             s = smooth_step(x)
             if x >= 1.0:
-                self._t_end = t_s
+                self._path_over = True
             # replaced whole: the follower's thread reads one offset or the next
             self._offset_now = self._offset_from + s * (self.offsets[j] - self._offset_from)
             q_ref = self._q0 + (self.poses_q[j] - self._q0) * s  # type: ignore[operator]
