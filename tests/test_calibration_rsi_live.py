@@ -89,6 +89,19 @@ def test_pictures_taken_at_the_joints_measured_over_rsi(run) -> None:  # noqa: A
     assert 1e-6 < worst <= FAST.rest_tol_deg + 1e-9
 
 
+def test_pictures_taken_at_the_planned_leader_poses(cell, run) -> None:  # noqa: ANN001
+    """Every picture at its planned pose (under load the robot loses steps; a leg that ended
+    short of its pose once gave pictures 57-70 deg off it)."""
+    from stereotrack.calibration.rsi_live import plan_rsi_poses
+
+    model = CellModel(cell)
+    poses = plan_rsi_poses(cell, model.follower(model.Z_nominal), model.leader(model.X_nominal),
+                           8, 3)
+    for c, p in zip(run.live.captures, poses, strict=True):
+        off = np.degrees(np.abs(c.q_leader_rad - p.q_leader_rad)).max()
+        assert off <= FAST.rest_tol_deg, (c.name, off)
+
+
 def test_leader_that_stops_answering_stops_the_drive(cell) -> None:  # noqa: ANN001
     model = CellModel(cell)
     f, ld = model.follower(model.Z_nominal), model.leader(model.X_nominal)
