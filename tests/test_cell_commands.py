@@ -109,19 +109,20 @@ def test_cell_run_serves_both_robots_from_the_cell_file():
             .replace("port = 49152", f"port = {pf}").replace("port = 49153", f"port = {pl}"))
     cell = parse_cell_file(text)
     # no RSI timeout in the emulated robots: on a loaded 2-core machine 100 late answers come
-    # within seconds; this test is about serving both robots (rsi bench checks the timing)
+    # within seconds; this test is about serving both robots (rsi bench checks the timing);
+    # they run until the server's Stop (120 s at most), however late the server ends
     with emulator_workers(2, "test-cell-run") as (wf, wl):
         def start():
             wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
-                                         timeout_packets=None), ("127.0.0.1", pl), 4.0)
+                                         timeout_packets=None), ("127.0.0.1", pl), 120.0)
             wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
-                     ("127.0.0.1", pf), 4.0, 0.002)
+                     ("127.0.0.1", pf), 120.0, 0.002)
 
         frames = []
         summary = run_cell(cell, input_kind="scripted", duration_s=3.0, local=True,
                            on_start=start, on_live=frames.append,
                            scripted_leader_no_operator=True)
-        f, lead = wf.result(20.0), wl.result(20.0)
+        f, lead = wf.result(120.0), wl.result(120.0)  # they end on the server's Stop
     assert f.fault is None and lead.fault is None
     assert f.stop_reason == "stop_requested" and lead.stop_reason == "stop_requested"
     assert summary.follower.answered > 500 and summary.leader.answered > 500

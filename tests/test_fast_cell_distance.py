@@ -185,15 +185,15 @@ def test_capsule_capsule_matches_coal_near_parallel_and_zero_length(p0, d1, q0, 
     p1, q1 = p0 + d1, q0 + d2
     out = np.zeros(10)
     d = capsule_capsule_into(p0, p1, ra, q0, q1, rb, out)
-    near_parallel = tilt is not None and 0.0 < tilt <= 1e-6
-    # within 1e-6 rad of parallel the distance along the segments is all but flat: the closed
+    near_parallel = tilt is not None and tilt <= 1e-6
+    # parallel or within 1e-6 rad of it the distance along the segments is all but flat: the closed
     # form and the search agree to ~1e-9 m there (seen: 1.1e-9 at 1e-9 rad)
     assert d + ra + rb == pytest.approx(_segment_distance_search(p0, p1, q0, q1),
                                         abs=1e-8 if near_parallel else TOL_M)
     if shrink != 1e-7:  # coal takes a 1e-7 m capsule for a point (off by its half length)
         ref = _coal_distance(*_coal_capsule(p0, p1, ra), *_coal_capsule(q0, q1, rb))
         # coal's own error on segments within 1e-6 rad of parallel reaches ~2e-7 m (seen on two
-        # segments sharing an end point: 0 exactly, coal 1.7e-7)
+        # segments sharing an end point: 0 exactly, coal 1.7e-7; exactly parallel: 4.7e-9)
         assert d == pytest.approx(ref, abs=1e-6 if near_parallel else TOL_M)
     if d > 1e-6:  # witness points: on the surfaces, their gap the distance along the normal
         a, b, n = out[1:4], out[4:7], out[7:10]

@@ -125,13 +125,15 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
              operator: OperatorInput | None = None, on_live: Any = None,
              recorder: Any = None, on_sessions: Any = None,
              scripted_leader_no_operator: bool = False,
-             realtime: Any = None) -> CellRunSummary:
+             realtime: Any = None, on_recording: Any = None) -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
     ``scripted_leader_no_operator`` lets a scripted input drive the leader (emulated robots);
     ``on_live`` also gets the live figures (a viewer); ``recorder`` (a
     :class:`stereotrack.recording.Recorder`) records both robots; ``on_sessions(sessions,
-    stack)`` once the sessions are made (the remote link wires itself in); ``realtime``
+    stack)`` once the sessions are made (the remote link wires itself in);
+    ``on_recording(recorder)`` once the recorder's writer runs (the video records into it);
+    ``realtime``
     (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's."""
     from contextlib import ExitStack
 
@@ -173,6 +175,8 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
 
         if recorder is not None:
             recorder.attach_server(server)
+            if on_recording is not None:
+                on_recording(recorder)
         follower_summary = server.run(on_start=start, on_live=live,
                                       live_interval_s=0.05 if on_live is not None else 1.0)
         if recorder is not None:

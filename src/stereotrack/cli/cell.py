@@ -206,9 +206,17 @@ def _run(args: argparse.Namespace) -> int:
             # the cell file's camera (size, eyes, rate); on one machine, loopback candidates
             video = VideoSpec(args.video, None, loopback=any(
                 h in endpoint for h in ("127.0.0.1", "localhost", "[::1]")))
-        out = run_remote_cell(cell, endpoint, simulated=args.simulated,
-                              duration_s=args.duration_s, local=args.local, realtime=realtime,
-                              security=cell_link_security(args, cell), video=video)
+        security = cell_link_security(args, cell)
+        if args.simulated:  # refused in _check_run_input when recording
+            out = run_remote_cell(cell, endpoint, simulated=True, duration_s=args.duration_s,
+                                  local=args.local, realtime=realtime, security=security,
+                                  video=video)
+        else:
+            with recording(args, "cell run", cell_file=cell_text(args.cell)) as rec:
+                out = run_remote_cell(cell, endpoint, simulated=False,
+                                      duration_s=args.duration_s, local=args.local,
+                                      realtime=realtime, security=security, video=video,
+                                      recorder=rec)
         print(json.dumps(out, indent=2, allow_nan=True))
         if out.get("failure"):
             print(f"stereotrack cell run: {out['failure']}", file=sys.stderr)
@@ -239,6 +247,10 @@ def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001
     from stereotrack.errors import InvalidInputError
 
     if args.remote is not None:
+        if args.simulated and getattr(args, "record", None) is not None:
+            raise InvalidInputError("--record", "robots over RSI (the simulated cell is not "
+                                    "recorded: `stereotrack simulate --record` records a "
+                                    "simulation)", f"--record {args.record} with --simulated")
         given = {"--input": args.input and f"--input {args.input}",
                  "--scripted-leader-no-operator": args.scripted_leader_no_operator
                  and "--scripted-leader-no-operator"}

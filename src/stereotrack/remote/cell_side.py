@@ -150,14 +150,17 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
 def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                     duration_s: float | None = None, local: bool = False,
                     image: bool = True, realtime: Any = None,
-                    security: Any = None, video: Any = None) -> dict[str, Any]:
+                    security: Any = None, video: Any = None,
+                    recorder: Any = None) -> dict[str, Any]:
     """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
     or the simulated one) driven from the station over the link (``security``: module
     docstring), until SIGINT/SIGTERM or ``duration_s``. Returns the run's summary (as JSON-able
     figures; with the robots over RSI, ``failure``: why the run did not do its job, or None).
     ``realtime`` (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's
     settings (the simulated cell's control loop takes the priority); ``video``: a
-    :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image)."""
+    :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image); ``recorder`` (a
+    :class:`~stereotrack.recording.Recorder`, robots over RSI only): both robots and the video
+    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`)."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 
@@ -186,13 +189,22 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     session = open_session(listen=(endpoint,), security=security)
     watch = _watch(session, security)
     try:
+        links: list[Any] = []
+
         def wire(sessions: Any, stack: Any) -> None:
             _, link = attach_remote(cell, sessions, session, remote, image=image, video=video,
                                     keep_applied=0)
             stack.enter_context(link)
+            links.append(link)
+
+        def record_video(rec: Any) -> None:
+            sender = links[0].video if links else None
+            if sender is not None:
+                sender.record_into(rec)
 
         summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,
-                           on_sessions=wire, realtime=realtime)
+                           on_sessions=wire, realtime=realtime, recorder=recorder,
+                           on_recording=record_video)
     finally:
         watch.close()
         session.close()

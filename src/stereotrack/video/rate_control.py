@@ -28,7 +28,13 @@ Every ``update`` (twice a second), with the worst viewer's figures:
 * the picture size follows the encoder's bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
   rung of ``scales`` down when ``bpp < bpp_low``, one up when the rung above would have
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
-  smallest rung and still congested, and restored once clean.
+  smallest rung and still congested, and restored once clean;
+* **the machine's share**: the video process's CPU time over the wall time (``cpu_share``, 1.0 =
+  one core) grows with the picture's pixels; over ``cpu_high`` in two updates running (one is a
+  stall), one rung down, whatever the link affords; a rung up only when the share predicted for
+  it (the measured one scaled by the pixels) stays under ``cpu_high``. On the cell PC the
+  video must never take the control loops' core (a 2-core PC: the RSI answers, the
+  controllers, the rendering all share it).
 
 The encoder reopens (a key frame) on each change, so a bitrate change smaller than
 ``min_change`` of the current one is not made. Pure: no clock of its own, no sockets.
@@ -56,6 +62,9 @@ class VideoFeedback:
     remb_bps: float | None = None
     t_report_s: float | None = None
     """When the last receiver report came."""
+    cpu_share: float | None = None
+    """The video process's CPU time over the wall time since the last update (1.0: one core),
+    None: not measured."""
 
 
 @dataclass(frozen=True)
@@ -84,7 +93,7 @@ class VideoRateControl:
                  clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
                  bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08,
                  loss_redundant: float | None = 0.01, delay_floor_bps: float = 1e6,
-                 warmup_s: float = 3.0) -> None:
+                 warmup_s: float = 3.0, cpu_high: float = 0.6) -> None:
         self.size_px = (int(size_px[0]), int(size_px[1]))
         self.fps = float(fps)
         self.min_bps, self.max_bps = float(min_bps), float(max_bps)
@@ -100,6 +109,11 @@ class VideoRateControl:
         self.loss_redundant = loss_redundant
         self.delay_floor_bps = float(delay_floor_bps)
         self.warmup_s = float(warmup_s)
+        self.cpu_high = float(cpu_high)
+        self._cpu: tuple[float, int] | None = None
+        """(share, the rung it was measured on), the latest."""
+        self._cpu_over_before = False
+        self._rung_seen = -1
         self.redundancy = 1
         """Copies of each packet sent (1, or 2 on a lossy link)."""
         self.rtt_min_s = math.inf
@@ -152,6 +166,11 @@ class VideoRateControl:
 
     def update(self, fb: VideoFeedback) -> RateDecision:
         """One step (module docstring)."""
+        d = self._update(fb)
+        self._rung_seen = self.rung
+        return d
+
+    def _update(self, fb: VideoFeedback) -> RateDecision:
         t = fb.t_s
         if fb.t_report_s is None or t - fb.t_report_s > self.silent_s:
             self._silent = fb.t_report_s is not None
@@ -161,6 +180,8 @@ class VideoRateControl:
         self._silent = False
         if key:
             self._t_back_s = t
+        if self._cpu_step(fb):
+            return self.decision()
         q = self.queueing_s(fb)
         loss = fb.loss or 0.0
         if (self.redundancy == 1 and self.loss_redundant is not None
@@ -222,8 +243,38 @@ class VideoRateControl:
             self.history.append((round(t, 2), round(target), self.rung, why))
         return self.decision(key)
 
+    def cpu_affords(self, rung: int) -> bool:
+        """The share predicted on ``rung`` (the measured one scaled by the pixels) is under
+        ``cpu_high`` (True before any measurement)."""
+        if self._cpu is None:
+            return True
+        share, measured_on = self._cpu
+        ratio = (self.scales[rung] / self.scales[measured_on]) ** 2
+        return share * ratio <= self.cpu_high
+
+    def _cpu_step(self, fb: VideoFeedback) -> bool:
+        """The machine's share (module docstring): True when it took a rung down now."""
+        share = fb.cpu_share
+        if share is None or not math.isfinite(share) or share < 0:
+            return False
+        if self._rung_seen != self.rung:  # measured across a change of size: not this rung's
+            self._cpu_over_before = False
+            return False
+        self._cpu = (float(share), self.rung)
+        over = share > self.cpu_high
+        down = over and self._cpu_over_before and self.rung < len(self.scales) - 1
+        self._cpu_over_before = over and not down
+        if down:
+            self.rung += 1
+            self._t_changed = fb.t_s
+            self.changes += 1
+            self.history.append((round(fb.t_s, 2), round(self.bitrate_bps), self.rung,
+                                 f"cpu {share:.0%}"))
+        return down
+
     def _resize(self) -> None:
         if self._bpp(self.rung) < self.bpp_low and self.rung < len(self.scales) - 1:
             self.rung += 1
-        elif self.rung > 0 and self._bpp(self.rung - 1) > self.bpp_high:
+        elif (self.rung > 0 and self._bpp(self.rung - 1) > self.bpp_high
+              and self.cpu_affords(self.rung - 1)):
             self.rung -= 1

@@ -17,6 +17,9 @@ RTP with NACK retransmission), the bitrate, size and rate adapted to what comes 
   time on the cell's clock): their glass-to-glass latency, ``t_presented - t_capture`` with
   ``t_capture = pts / 90 kHz``, ``pts = rtp - rtp_origin (mod 2**32)`` unwrapped to the
   capture nearest before now; the rate control reads it too.
+* ``recording`` (None: none): a :class:`~stereotrack.recording.video_recording.VideoRecording`
+  that gets every frame the camera gives (watched or not) and every presented-frame report
+  (:mod:`stereotrack.video.recorded_video`).
 * :meth:`VideoSender.figures`: the sender's figures (rate, size, latency, the camera's state:
   ``camera_age_s`` since its last frame), for the cell's status.
 
@@ -137,6 +140,14 @@ class VideoSender:
         self.capture_cpu_s = 0.0
         """The capture thread's CPU time (reading the source, encoding)."""
         self.loop_cpu_s = 0.0
+        self.recording: Any = None
+        """The video recording (module docstring), None: none."""
+        self._seq_at: deque[tuple[float, int]] = deque(maxlen=512)
+        """(capture time, frame number) of the latest frames: a presented frame's number."""
+        self.cpu_share: float | None = None
+        """This process's CPU time over the wall time between the last two control steps
+        (1.0: one core; the rate control's machine share)."""
+        self._cpu_mark: tuple[float, float] | None = None
         """The asyncio thread's CPU time (aiortc: packing, SRTP, RTCP, ICE)."""
         self.t_last_frame_s: float | None = None
         self._sent_times: deque[tuple[float, int]] = deque(maxlen=1000)
@@ -249,12 +260,24 @@ class VideoSender:
         if v is None or origin is None:
             return
         now = time.perf_counter()
+        rec = self.recording
         for rtp, t_presented in frames:
             t_cap = capture_time_s(rtp, origin, now)
             lat = t_presented - t_cap
             if -1.0 < lat < 30.0:
                 v.latencies.append((t_presented, lat))
                 v.presented += 1
+                seq = self._seq_of(t_cap) if rec is not None else None
+                if seq is not None:
+                    rec.add_presented(seq, t_cap, t_presented, 1e3 * lat)
+
+    def _seq_of(self, t_capture_s: float) -> int | None:
+        """The number of the frame captured at ``t_capture_s`` (within one 90 kHz tick and a
+        half), None: not among the latest."""
+        for t, seq in reversed(list(self._seq_at)):  # a copy: the capture thread appends
+            if abs(t - t_capture_s) <= 1.5 / 90000.0:
+                return seq
+        return None
 
     # -- the control loop (asyncio thread) ---------------------------------------------------
     async def _control_loop(self) -> None:
@@ -268,6 +291,10 @@ class VideoSender:
     async def _control_step(self) -> None:
         self.loop_cpu_s = time.thread_time()
         now = time.perf_counter()
+        cpu = time.process_time()
+        if self._cpu_mark is not None and now > self._cpu_mark[0]:
+            self.cpu_share = (cpu - self._cpu_mark[1]) / (now - self._cpu_mark[0])
+        self._cpu_mark = (now, cpu)
         worst: dict[str, Any] = {"loss": None, "rtt": None, "lat": None, "remb": None,
                                  "t_report": None}
         for v in list(self.viewers.values()):
@@ -287,7 +314,8 @@ class VideoSender:
         if not self.viewers:
             return
         d = self.control.update(VideoFeedback(now, worst["loss"], worst["rtt"], worst["lat"],
-                                              worst["remb"], worst["t_report"]))
+                                              worst["remb"], worst["t_report"],
+                                              self.cpu_share))
         with self._lock:
             if d.key_frame:
                 for v in self.viewers.values():
@@ -308,6 +336,10 @@ class VideoSender:
                 for seq in range(last_seq + 1, min(frame.seq, last_seq + 1000)):
                     self._skip(seq)
             last_seq = frame.seq
+            rec = self.recording
+            if rec is not None:
+                self._seq_at.append((frame.t_capture_s, frame.seq))
+                rec.add(frame)  # queued: encoded on the recording's thread (never raises)
             self.capture_cpu_s = time.thread_time()
             viewers = list(self.viewers.values())
             if not viewers or self.frames_in % self.control.fps_divisor:
@@ -371,6 +403,7 @@ class VideoSender:
             else now - self.t_last_frame_s,
             "frames_encoded": self.frames_encoded, "key_frames": self.encoder.key_frames,
             "encode_cpu_ms": 1e3 * self.encode_cpu_s / max(1, self.frames_encoded),
+            "cpu_share": self.cpu_share,
             "cpu_ms_per_frame": {
                 "capture_and_encode": 1e3 * self.capture_cpu_s / max(1, self.frames_in),
                 "webrtc": 1e3 * self.loop_cpu_s / max(1, self.frames_encoded)},

@@ -10,6 +10,12 @@ The child is a new interpreter (``subprocess``, not ``multiprocessing``: the cel
 be a daemonic worker, which may have no children of its own); the spec and the cell file go
 to it pickled, as the first message on the socket pair.
 
+Recording (:meth:`VideoSenderProcess.record_into`, once the recorder's writer runs): the child
+opens a :class:`~stereotrack.recording.video_recording.VideoRecording` of every frame
+(:mod:`stereotrack.video.recorded_video`: the encoding stays in the child) and sends its
+packets up the socket pair; the cell process forwards them to the writer's video pipe. Close
+this process before the recorder (its last packet, ``end``, goes before ``closed``).
+
 The child runs at the spec's ``nice`` (default ``VIDEO_NICE``, 5; never higher in priority
 than its parent): the control loop and the link come before the picture when the CPU is
 short.
@@ -75,10 +81,15 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
     sender.start()
     send(("started", None))
     t_fig = 0.0
+
+    def figures() -> dict[str, Any]:
+        rec = sender.recording
+        return {**sender.figures_full(), "recording": _stats(rec)}
+
     try:
         while True:
             if time.perf_counter() - t_fig > 0.5:
-                send(("figures", sender.figures_full()))
+                send(("figures", figures()))
                 t_fig = time.perf_counter()
             if not conn.poll(0.1):
                 continue
@@ -91,6 +102,11 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
                 latest["q"] = tuple(np.asarray(q, dtype=float) for q in msg[1])
             elif msg[0] == "key":
                 sender.request_key_frame()
+            elif msg[0] == "record" and sender.recording is None:
+                from stereotrack.video.recorded_video import open_recording
+
+                sender.recording = open_recording(sender.source, cell,
+                                                  lambda m: send(("rec", m)))
             elif msg[0] == "presented":
                 sender.presented(msg[1], msg[2])
             elif msg[0] == "answer":
@@ -104,11 +120,22 @@ def _child(conn: Any, spec: Any, cell: Any, with_joints: bool) -> None:
         pass
     finally:
         sender.close()
+        rec, sender.recording = sender.recording, None
         try:
-            send(("figures", sender.figures_full()))
+            if rec is not None:
+                rec.close()  # its last packets and "end", before "closed"
+            send(("figures", {**sender.figures_full(),
+                              "recording": _stats(rec)}))
             send(("closed", None))
         except (OSError, ValueError):
             pass
+
+
+def _stats(recording: Any) -> dict[str, Any] | None:
+    """The video recording's figures (JSON-able), None: not recording."""
+    import dataclasses
+
+    return None if recording is None else dataclasses.asdict(recording.stats)
 
 
 class VideoSenderProcess:
@@ -131,6 +158,11 @@ class VideoSenderProcess:
         self._threads: list[threading.Thread] = []
         self._conn: Any = None
         self._proc: Any = None
+        self._record: Any = None
+        """The writer's video pipe's ``send`` (:meth:`record_into`)."""
+        self.recording_forwarded = 0
+        self.recording_lost = 0
+        """Packets not passed on: the writer's pipe broken."""
 
     def start(self) -> VideoSenderProcess:
         from stereotrack.errors import StereotrackError
@@ -165,7 +197,9 @@ class VideoSenderProcess:
             except (EOFError, OSError):
                 break
             kind = msg[0]
-            if kind == "figures":
+            if kind == "rec":
+                self._forward(msg[1])
+            elif kind == "figures":
                 self._figures = msg[1]
             elif kind == "answer":
                 fut = self._futures.pop(msg[1], None)
@@ -184,6 +218,30 @@ class VideoSenderProcess:
         for fut in list(self._futures.values()):
             if not fut.done():
                 fut.set_exception(ValueError("the video process ended"))
+
+    def record_into(self, recorder: Any) -> None:
+        """Record the video into ``recorder`` (a started
+        :class:`~stereotrack.recording.recorder.Recorder`: module docstring)."""
+        from stereotrack.errors import StereotrackError
+
+        pipe = recorder.video_pipe
+        if pipe is None:
+            raise StereotrackError("the recorder's writer is not running: start it first")
+        self._record = pipe.send
+        self._send(("record",))
+
+    def _forward(self, packet: tuple) -> None:
+        send = self._record
+        if send is None:
+            self.recording_lost += 1
+            return
+        try:
+            send(packet)
+            self.recording_forwarded += 1
+        except (BrokenPipeError, EOFError, OSError, ValueError) as exc:
+            if self.recording_lost == 0:
+                log.error("video recording: the recorder's writer is gone (%s)", exc)
+            self.recording_lost += 1
 
     def _joints_loop(self) -> None:
         period = 1.0 / float(getattr(self.spec, "fps", None) or 30.0)
