@@ -5,7 +5,6 @@ robots' controllers), ``check`` (the commissioning dry run against emulated cont
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -17,6 +16,7 @@ from stereotrack.cli.record_option import (
     per_run_recording,
     recording,
 )
+from stereotrack.json_figures import dumps as json_dumps
 
 __all__ = ["register"]
 
@@ -176,7 +176,7 @@ def _check(args: argparse.Namespace) -> int:
                             realtime=realtime)
     flush_repeated_warnings()
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2, allow_nan=True))
+        print(json_dumps(report.to_dict()))
     else:
         print(report.format_text())
     return 0 if report.passed else 1
@@ -217,7 +217,7 @@ def _run(args: argparse.Namespace) -> int:
                                       duration_s=args.duration_s, local=args.local,
                                       realtime=realtime, security=security, video=video,
                                       recorder=rec)
-        print(json.dumps(out, indent=2, allow_nan=True))
+        print(json_dumps(out))
         if out.get("failure"):
             print(f"stereotrack cell run: {out['failure']}", file=sys.stderr)
             return 1
@@ -230,7 +230,7 @@ def _run(args: argparse.Namespace) -> int:
     flush_repeated_warnings()
     print(summary.format_text())
     if args.stats_json is not None:
-        args.stats_json.write_text(json.dumps(summary.to_dict(), indent=2, allow_nan=True))
+        args.stats_json.write_text(json_dumps(summary.to_dict()))
     failure = summary.failure()
     if failure is not None:
         print(f"stereotrack cell run: {failure}", file=sys.stderr)

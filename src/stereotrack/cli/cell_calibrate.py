@@ -5,9 +5,10 @@ from the follower camera's pictures of the marker on the leader's tool
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
+
+from stereotrack.json_figures import dumps as json_dumps
 
 __all__ = ["register_calibrate"]
 
@@ -161,7 +162,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             out["live"] = drive.to_dict()
         out.update(calibration_dict(calibration))
         out["cell_file_written"] = None if args.out is None else str(args.out)
-        print(json.dumps(out, indent=2, allow_nan=True))
+        print(json_dumps(out))
     else:
         print(calibration_text(calibration, simulated))
         live = drive if drive is not None else getattr(simulated, "live", None)

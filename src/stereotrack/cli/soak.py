@@ -4,9 +4,10 @@ for S seconds on a seeded schedule of faults, checked throughout (docs/soak.md).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+
+from stereotrack.json_figures import dumps as json_dumps
 
 __all__ = ["register"]
 
@@ -58,7 +59,7 @@ def _soak(args: argparse.Namespace) -> int:
               else Path(tempfile.mkdtemp(prefix="stereotrack-soak-")))
     report = run_soak(cell, args.duration_s, folder, seed=args.seed, kinds=kinds)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2, allow_nan=True))
+        print(json_dumps(report.to_dict()))
     else:
         print(report.format_text())
     failures = report.failures()

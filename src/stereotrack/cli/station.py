@@ -4,9 +4,10 @@ the browser), or the whole chain on this machine through the link emulator (``--
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
+
+from stereotrack.json_figures import dumps as json_dumps
 
 __all__ = ["register"]
 
@@ -96,7 +97,7 @@ def _station(args: argparse.Namespace) -> int:
         page_port=0 if args.port is None else args.port), on_page=_say_page)
     d = report.to_dict()
     if args.json:
-        print(json.dumps(d, indent=2, allow_nan=True))
+        print(json_dumps(d))
     else:
         print(_text(d))
     ok = d["dead_man"]["all_within_bound"] and d["setpoints"]["applied"] > 0
@@ -132,7 +133,7 @@ def _connect(args: argparse.Namespace) -> int:
                             duration_s=args.duration_s,
                             security=station_link_security(args, cell))
     if args.json:
-        print(json.dumps(figures, indent=2, allow_nan=True))
+        print(json_dumps(figures))
     return 0
 
 

@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from stereotrack.errors import InvalidInputError, StereotrackError
+from stereotrack.json_figures import finite
 from stereotrack.remote.page_guard import PageGuard
 from stereotrack.remote.page_video import MAX_VIDEO_POST, VIDEO_POSTS, video_post
 
@@ -215,7 +216,7 @@ class StationPage:
                  stale_after_s=STALE_AFTER_S, overlay=overlay,
                  page_input={"posts": self.page_input.posts, "refused": self.page_input.refused},
                  page_refused=sum(self.guard.refused.values()))
-        return _finite(f)
+        return finite(f)
 
     def start(self) -> StationPage:
         self._thread = threading.Thread(target=self.server.serve_forever, name="station-page",
@@ -232,17 +233,6 @@ class StationPage:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _finite(x: Any) -> Any:
-    """JSON-able: a non-finite float becomes null."""
-    if isinstance(x, float):
-        return x if np.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    return x
 
 
 def rig_of(cell: Any) -> Any:

@@ -21,6 +21,8 @@ import logging
 import math
 from typing import Any
 
+from stereotrack.json_figures import finite
+
 __all__ = ["MAX_VIDEO_POST", "VIDEO_POSTS", "video_post"]
 
 log = logging.getLogger(__name__)
@@ -71,14 +73,4 @@ def video_post(station: Any, path: str, body: bytes) -> tuple[int, bytes, str]:
         except Exception as exc:  # noqa: BLE001 (zenoh's ZError: the figures still answer)
             log.warning("page: presented frames not forwarded: %s", exc)
     figures = station.video_figures()
-    return _json(200, None if figures is None else _finite(figures))
-
-
-def _finite(x: Any) -> Any:
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    return x
+    return _json(200, None if figures is None else finite(figures))

@@ -17,7 +17,6 @@ microseconds (``_us``).
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -79,7 +78,9 @@ class StatsSummary:
         return d
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent, allow_nan=True)
+        from stereotrack.json_figures import dumps
+
+        return dumps(self.to_dict(), indent=indent)
 
     def format_text(self) -> str:
         r, h, j = self.reply_latency, self.handler_latency, self.cycle_jitter_abs
