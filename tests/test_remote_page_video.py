@@ -178,8 +178,11 @@ def test_the_picture_and_the_figures_go_stale_at_once_and_come_back():
         # the link goes: no status, no state, no frame
         news.on.clear()
         browser.evaluate("window.__pattern.running = false")
+        # both reasons (the news and the picture age apart: whichever passes its limit first)
         browser.wait_for("document.getElementById('stage').dataset.stale === '1' && "
-                         "document.getElementById('stale_why').textContent.includes('cell')", 20)
+                         "document.getElementById('stale_why').textContent.includes('cell') && "
+                         "document.getElementById('stale_why').textContent"
+                         ".includes('no new picture')", 20)
         gone = _stale(browser)
         assert gone["banner"] == "block" and "brightness" in gone["dimmed"]
         assert "stale" in gone["figures"]

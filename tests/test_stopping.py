@@ -220,7 +220,11 @@ def test_a_viewer_stops_on_sigint(args):
     if args[0] == "view":  # its figures cover the run until the stop (main had "3415 steps in
         # 0.0 s"): the steps taken fit in the time it says (a step is 10 ms of run time, in real
         # time; a stop right after the start takes few steps in little time)
-        line = viewer.text("err").split("stereotrack view: ")[-1]
+        err = viewer.text("err")
+        if " steps in " not in err:  # stopped before its loop began: no figures then
+            assert err.strip().splitlines()[-1].startswith("stopped by SIGINT"), err
+            return
+        line = err.split("stereotrack view: ")[-1]
         m = re.match(r"(\d+) steps in ([0-9.]+) s", line)
         assert m is not None, line
         assert int(m.group(1)) <= 5 + 200 * float(m.group(2)), line

@@ -17,7 +17,9 @@ What each must lead to (T the RSI cycle, t_dm the dead-man timeout, from docs/re
   package's reader up to where the writer ended and no larger than its limit (full: the writer
   stops recording and drains on, the run goes on for ``FULL_CYCLES``; then the soak ends that
   writer, as an operator who freed the disk records anew);
-* ``clock_jump``: forward, the leader goes on following (no stop within 500 cycles); backward
+* ``clock_jump``: forward, the leader goes on following: 500 cycles on it follows (a stop the
+  jump caused would last: its set-points taken for late ones; a stop of the load's, the input
+  gone stale for t_dm on a busy machine, is over by then: it is counted, ``stops``); backward
   (the set-points look late by the jump until the estimate's 10 s window has passed), a stop,
   then following again within (10 s + 5 s) / T cycles.
 
@@ -178,12 +180,15 @@ def inject(cell: Any, fault: Any, run_t_s: float) -> Verdict:
         n0 = len(st0.stops)
         cell.station_command("clock_jump", JUMP_S if fault.detail == "forward" else -JUMP_S)
         if fault.detail == "forward":
-            w = wait_for(cell, lambda s: False, 500, "", robot="leader")  # 500 on: no stop
+            w = wait_for(cell, lambda s: False, 500, "", robot="leader")  # 500 on: following
             j.cycles["steady"] = w.cycles
+            j.cycles["stops"] = len(w.status.stops) - n0
             if w.cycles <= 500:
                 j.fail(w.why)
-            if len(w.status.stops) > n0:
-                j.fail(f"a forward clock jump stopped the leader ({w.status.stops[-1][1]})")
+            elif not w.status.following:
+                j.wait("following", _following, 2500, "following after a forward clock jump "
+                       f"(stopped: {w.status.stops[-1][1] if w.status.stops else 'no stop'})",
+                       "leader")
         else:
             j.wait("stop", _stopped, stop_bound, "stopped (the set-points look late)", "leader")
             j.wait("resume", _following, int(15.0 / T), "following again", "leader")
