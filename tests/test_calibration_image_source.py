@@ -54,3 +54,44 @@ def test_a_camera_that_stops_is_a_clear_error(tmp_path):
     images.close()
     with pytest.raises(InvalidInputError, match="eye"):
         CameraImages(src, eye=1)
+
+
+def test_calibrate_live_takes_any_camera_the_video_takes(tmp_path):
+    """``cell calibrate --live --camera``: a video file (as a device would be) at the cell
+    file's camera size (the shipped rig is stereo: one side-by-side picture), its left eye;
+    another size is one clear line; a MODULE:FACTORY giving a camera source is wrapped too."""
+    pytest.importorskip("cv2")
+    import sys
+    import types
+
+    from test_video_opencv_source import write_video
+
+    from stereotrack.calibration.image_source import CameraImages
+    from stereotrack.cell.cell_file import default_cell_file
+    from stereotrack.cli.cell_calibrate_live import _camera
+    from stereotrack.errors import InvalidInputError
+    from stereotrack.video.synthetic_source import SyntheticSource
+
+    cell = default_cell_file()
+    w, h = cell.intrinsics.width_px, cell.intrinsics.height_px
+    good = write_video(tmp_path / "cam.avi", (2 * w, h), n=3)
+    images = _camera(str(good), cell)
+    try:
+        assert isinstance(images, CameraImages) and images.source.size_px == (w, h)
+        assert images.eye == 0
+    finally:
+        images.close()
+    small = write_video(tmp_path / "small.avi", (320, 240), n=2)
+    with pytest.raises(InvalidInputError, match=r"--camera.*gives 320x240"):
+        _camera(str(small), cell)
+    with pytest.raises(InvalidInputError, match="--camera"):
+        _camera(str(tmp_path / "missing.avi"), cell)
+    plugin = types.ModuleType("calib_cam_plugin")
+    plugin.make = lambda cell: SyntheticSource(size_px=(320, 240), eyes=1, fps=30.0)
+    sys.modules["calib_cam_plugin"] = plugin
+    try:
+        images = _camera("calib_cam_plugin:make", cell)
+        assert isinstance(images, CameraImages)
+        images.close()
+    finally:
+        del sys.modules["calib_cam_plugin"]

@@ -43,10 +43,11 @@ def register_calibrate(cell: argparse._SubParsersAction) -> None:
     c.add_argument("--in-process", action="store_true",
                    help="with --live: the simulator's robots in this process instead (no RSI; "
                    "--simulate --live means the same)")
-    c.add_argument("--camera", default=None, metavar="MODULE:FACTORY",
-                   help="--live on the real cell: the frame grabber, a Python callable "
-                   "FACTORY(cell) in MODULE returning a stereotrack.calibration.image_source."
-                   "ImageSource (none is built in)")
+    c.add_argument("--camera", default=None, metavar="SOURCE",
+                   help="--live on the real cell: the camera, as --video takes it (a V4L2 "
+                   "device 0 or /dev/video0, a video file, gst:PIPELINE; extra 'video') or "
+                   "MODULE:FACTORY, a callable FACTORY(cell) returning an ImageSource or a "
+                   "camera source")
     c.add_argument("--local", action="store_true",
                    help="--live on the real cell: accept datagrams from any sender (emulated "
                    "robots on this machine)")

@@ -48,19 +48,36 @@ def live_mode(args: argparse.Namespace) -> str:
 
 
 def _camera(spec: str, cell: Any) -> Any:
-    module, sep, name = spec.partition(":")
-    if not sep or not module or not name:
-        raise InvalidInputError("--camera", "MODULE:FACTORY", repr(spec))
+    """The pictures of ``--camera SPEC``: any camera source ``--video`` takes (a device, a
+    video file, ``gst:PIPELINE``: :func:`stereotrack.video.open_source.open_source`, at the
+    cell file's camera size; its left or only eye) or ``MODULE:FACTORY``, a callable
+    FACTORY(cell) returning an :class:`~stereotrack.calibration.image_source.ImageSource`
+    (``take``, ``frames``, ``close``) or a camera source (``read``, ``close``)."""
+    from stereotrack.calibration.image_source import CameraImages
+    from stereotrack.video.plugin_source import PLUGIN_SPEC
+
+    if spec.startswith("gst:") or not PLUGIN_SPEC.fullmatch(spec):
+        from stereotrack.video.open_source import open_source
+        from stereotrack.video.source_errors import CameraSourceError
+
+        try:
+            return CameraImages(open_source(spec, cell=cell))
+        except CameraSourceError as exc:
+            raise InvalidInputError("--camera", "a camera (a device, a video file, "
+                                    "gst:PIPELINE) or MODULE:FACTORY", str(exc)) from None
+    module, _, name = spec.partition(":")
     try:
         factory = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
         raise InvalidInputError("--camera", "an importable MODULE:FACTORY", f"{spec}: {exc}"
                                 ) from None
     source = factory(cell)
-    if not all(callable(getattr(source, m, None)) for m in ("take", "frames", "close")):
-        raise InvalidInputError("--camera", "a factory returning an ImageSource (take, frames, "
-                                "close)", type(source).__name__)
-    return source
+    if all(callable(getattr(source, m, None)) for m in ("take", "frames", "close")):
+        return source
+    if all(callable(getattr(source, m, None)) for m in ("read", "close")):
+        return CameraImages(source)
+    raise InvalidInputError("--camera", "a factory returning an ImageSource (take, frames, "
+                            "close) or a camera source (read, close)", type(source).__name__)
 
 
 def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
@@ -77,10 +94,9 @@ def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
     require_human_input(cell.operator.input, f"{cell.source}: [operator] input",
                         "--live --simulated drives the emulated cell")
     if args.camera is None:
-        raise InvalidInputError("--camera", "a frame grabber for --live on the real cell "
-                                "(MODULE:FACTORY returning an ImageSource; stereotrack has no "
-                                "camera driver; --live --simulated runs on the emulated cell)",
-                                "none")
+        raise InvalidInputError("--camera", "the camera for --live on the real cell (a device "
+                                "such as 0 or /dev/video0, gst:PIPELINE, or MODULE:FACTORY; "
+                                "--live --simulated runs on the emulated cell)", "none")
     model = CellModel(cell)
     follower, leader = model.follower(model.Z_nominal), model.leader(model.X_nominal)
     poses = plan_rsi_poses(cell, follower, leader, _count(args.images), args.seed)
