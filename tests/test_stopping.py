@@ -124,6 +124,9 @@ def test_rsi_demo_brakes_both_emulated_robots_in_their_processes():
         status = demo.interrupt()
     assert_stopped(demo, status, "stopped by SIGINT: the follower braked to rest, Stop sent")
     assert "stop stop_requested" in demo.text("out")  # the emulated follower saw Stop
+    # its job judged over the run until the stop, not the 120 s it was asked for
+    job = [ln for ln in demo.text("out").splitlines() if "followed for the run's" in ln]
+    assert job and "120 s" not in job[0], job
 
 
 def test_cell_check_brakes_both_robots_and_runs_no_further(tmp_path):

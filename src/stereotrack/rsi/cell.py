@@ -67,7 +67,7 @@ from stereotrack.rsi.timing.cpu_usage import cpu_usage, snapshot
 from stereotrack.rsi.timing.echo import EchoReport
 from stereotrack.rsi.timing.realtime import check_cpu, check_cpu_latency, check_rt_priority
 from stereotrack.rsi.timing.stall_watch import StallReport, late_in_stalls, stall_windows
-from stereotrack.stopping import start_worker
+from stereotrack.stopping import start_worker, stop_requested
 
 __all__ = ["ECHO_DIFFERENCE_P50_LIMIT_US", "ECHO_DIFFERENCE_P99_LIMIT_US", "MIN_ECHO_BLOCK_S",
            "REPLY_P99_LIMIT_US", "CellConfig", "CellReport", "StallAttribution", "run_cell"]
@@ -174,6 +174,9 @@ class CellReport:
     reply_samples_ns: Any = None
     """The server's reply latency of each answer to the follower [ns] (int64 array, as its
     statistics hold them; percentiles pooled over runs: ``--reply-samples``)."""
+    stopped_at_s: float | None = None
+    """The server's run time when a stop signal (Ctrl-C) ended the run early (None: it ran its
+    duration): the run's job is judged over that time."""
 
     def stall_attribution(self) -> StallAttribution | None:
         """The robots' late cycles against the witnessed stalls (None without the witness)."""
@@ -225,7 +228,9 @@ class CellReport:
         missing = "no report from the emulated " + " and ".join(
             k for k, r in robots.items() if r is None)
         T = self.config.cycle_ms / 1e3
-        out = [followed(robots, self.config.duration_s, T, count_cycles=self.echo is None)]
+        judged_s = (self.config.duration_s if self.stopped_at_s is None
+                    else round(self.stopped_at_s, 1))
+        out = [followed(robots, judged_s, T, count_cycles=self.echo is None)]
         fastest = max(present.items(), key=lambda kv: kv[1].max_speed_ratio, default=None)
         out.append(Verdict("no command beyond the speed limits",
                            both and all(r.max_speed_ratio <= 1.0 for r in present.values()),
@@ -483,4 +488,4 @@ def run_cell(config: CellConfig,
     return CellReport(config, summary, follower, reports["leader"], tuple(trace),
                       cpu_usage(cpu_before, cpu_after), stalls, echo,
                       echo_answerer if isinstance(echo_answerer, EchoReport) else None,
-                      reply_samples_ns)
+                      reply_samples_ns, server.run_s if stop_requested() else None)
