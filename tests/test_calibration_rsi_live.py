@@ -257,3 +257,28 @@ def test_an_emulated_robot_that_never_took_the_stop_is_ended_by_the_drive():
     assert set(reports) == {"follower", "leader"}
     for r in reports.values():
         assert r.stop_reason is None and r.cycles > 0 and r.valid_answers == 0, r
+
+
+def test_pose_drive_gives_up_on_a_pose_the_command_cannot_reach(cell) -> None:  # noqa: ANN001
+    """A safety layer that keeps the command from the pose (here: A1 held 5 deg short): a few
+    legs again, then the drive says how far short, never a loop for ever."""
+    from stereotrack.calibration.pose_drive import MAX_LEGS
+
+    robot = cell.leader_robot()
+    q0 = np.radians(cell.leader.start_deg)
+    goal = q0 + np.radians([20, 0, 0, 0, 0, 0])
+    wall = q0[0] + np.radians(15.0)
+    v = robot.speed_limit_rad_s
+    drive = PoseDrive(robot, 0.004, goal[None], q0[None], np.zeros((1, 3)),
+                      speed_limit_rad_s=v, accel_limit_rad_s2=5 * v)
+    drive.release(0)
+    q = q0.copy()
+    for k in range(100000):
+        step = drive.plan(q, 0.004 * k)
+        if step is None:
+            break
+        q = q + np.clip(np.array(step), -v * 0.004, v * 0.004)
+        q[0] = min(q[0], wall)
+    assert drive.arrived_at_s() is not None and drive.short_of_pose is not None
+    pose, short_deg = drive.short_of_pose
+    assert pose == 0 and short_deg == pytest.approx(5.0, abs=1e-6) and drive._legs == MAX_LEGS

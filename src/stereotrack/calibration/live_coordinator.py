@@ -194,6 +194,10 @@ class Coordinator(threading.Thread):
             self.samples += 1
             self.inside += self.in_view(q_f, q_l)
             t_end = self.drive.arrived_at_s()
+            short = getattr(self.drive, "short_of_pose", None)
+            if short is not None:
+                raise LiveDriveError(f"the leader's command stayed {short[1]:.3f} deg short of "
+                                     f"pose {short[0]} (its joint range or correction window?)")
             if t_end is None or now - t_end < s.settle_s:
                 continue
             if not self._at_rest(history, now, tol):

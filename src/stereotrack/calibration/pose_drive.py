@@ -15,7 +15,10 @@ clamps it as every command; once the leg's time is over and the command stands o
 ``ARRIVED_RAD``) the drive holds (the safety layer keeps the leader at rest) until the next
 release. A command short of q_j at the leg's end (steps the robot did not take: a rollback after
 its Delay rose, a clamp) starts the leg again from where the command is: the pictures are taken
-at the planned poses, never where a leg happened to stop.
+at the planned poses, never where a leg happened to stop. After ``MAX_LEGS`` legs short of it
+(a command the safety layer keeps from the pose: its joint range, its correction window) the
+drive gives up on the pose: :attr:`PoseDrive.short_of_pose` says how far, and the coordinator
+stops the drive with that cause.
 
 With a ``dead_man`` (the real cell), every cycle first asks the operator's input through it
 (:class:`~stereotrack.cell.dead_man.DeadMan`: the enabling button held, fresh samples); on a
@@ -46,6 +49,8 @@ log = logging.getLogger(__name__)
 _MIN_LEG_S = 0.3
 ARRIVED_RAD = 1e-6
 """The command stands on the pose: every joint within this of it."""
+MAX_LEGS = 5
+"""Legs again to one pose, short of it, before the drive gives up (module docstring)."""
 
 
 def smooth_step(x: float) -> float:
@@ -105,6 +110,9 @@ class PoseDrive:
         self._offset_now = np.zeros(3)
         self._t_end: float | None = None
         self._path_over = False
+        self._legs = 0
+        self.short_of_pose: tuple[int, float] | None = None
+        """(pose, largest joint distance [deg]) of a pose the command did not reach."""
 
     # -- the coordinator's side (another thread) -----------------------------------------------
     @property
@@ -120,6 +128,7 @@ class PoseDrive:
             self._t0 = None
             self._t_end = None
             self._path_over = False
+            self._legs = 0
             self.follower_goal_rad = self.goals_q[self._index].copy()
 
     def arrived_at_s(self) -> float | None:
@@ -145,9 +154,13 @@ class PoseDrive:
             q_cmd = self._command(q_rad)
             if self._path_over:  # the last step went out: did the command reach the pose?
                 self._path_over = False
-                if np.max(np.abs(self.poses_q[j] - q_cmd)) <= ARRIVED_RAD:
+                short = float(np.max(np.abs(self.poses_q[j] - q_cmd)))
+                if short <= ARRIVED_RAD or self._legs >= MAX_LEGS:
+                    if short > ARRIVED_RAD:
+                        self.short_of_pose = (j, math.degrees(short))
                     self._t_end = t_s
                     return None
+                self._legs += 1
                 self._released = True  # short of it: the leg again, from here
             if self._released:
                 self._released = False
