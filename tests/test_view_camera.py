@@ -197,3 +197,39 @@ def test_recorder_writes_frames_at_its_rate_and_a_gif(tmp_path):
         assert im.n_frames == 30 and im.size == (32, 24)
     out = save_png(image, tmp_path / "one" / "x.png")
     assert np.array_equal(np.asarray(Image.open(out)), image)
+
+
+def test_the_picture_is_the_one_of_the_plain_transforms():
+    """The renderer moves each part straight to image coordinates (one product per part): the
+    picture is the one of moving every triangle to the world, then to the image, but for a few
+    edge pixels where the rounding differs (coplanar faces, edges)."""
+    from stereotrack.cell import default_cell_file
+    from stereotrack.sim.cell import Cell
+    from stereotrack.view.robot_meshes import robot_meshes
+
+    cfile = default_cell_file()
+    cell = Cell(cfile.follower_robot(), cfile.leader_robot())
+    cam = PinholeCamera(320, 240, 60.0, 0.0)
+    r = CameraImageRenderer(cell, cam, robot_meshes(cfile.leader.model), crosshair=False)
+    rng = np.random.default_rng(0)
+    for k in range(6):
+        qf = np.radians(cfile.follower.start_deg) + rng.normal(0, 0.05, 6)
+        ql = np.radians(cfile.leader.start_deg) + rng.normal(0, 0.2, 6)
+        p = rng.normal([2.0, 0.0, 1.0], 0.3)
+        got = r.render(qf, ql if k % 3 else None, p if k % 2 else None)
+        x, R_wc = r.camera_pose(qf)
+        R_wi = cam.R_world_image(R_wc)
+        world, cols = [r._static_tris], [r._static_cols]
+        if k % 3:
+            poses = r._leader_poser.poses(ql)
+            for link, tris, c in r._link_tris:
+                world.append(tris @ poses[link].R_world_link.T + poses[link].p_world_m)
+                cols.append(c)
+        if k % 2:
+            world.append(r._target_tris + p)
+            cols.append(r._target_cols)
+        want = r._background.copy()
+        rasterize(want, np.zeros(want.shape[:2]), (np.concatenate(world) - x) @ R_wi,
+                  np.concatenate(cols), cam.focal_px, cam.centre_px, cam.near_m, R_wi[2])
+        assert np.mean(np.any(got != want, axis=2)) < 0.01, k
+        assert not np.array_equal(got, r._background) or not k % 3  # something was drawn

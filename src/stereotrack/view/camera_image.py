@@ -83,6 +83,13 @@ class CameraImageRenderer:
         self._static_tris, self._static_cols = _stack(
             [*floor_parts((0.5 * float(base[0]), 0.0)), *gantry_parts(base)])
         self._target_tris, self._target_cols = _stack([icosphere(target_radius_m, TARGET_RGB)])
+        parts = [self._static_tris, *(t for _, t, _ in self._link_tris), self._target_tris]
+        self._flat = [np.ascontiguousarray(t.reshape(-1, 3)) for t in parts]
+        """Each part's corners, (3 F, 3): the static scene, each link, the target."""
+        self._buffer = np.empty((sum(t.shape[0] for t in parts), 3, 3))
+        """The frame's triangles in image coordinates (written in place each frame)."""
+        self._colours = np.concatenate([self._static_cols, *(c for _, _, c in self._link_tris),
+                                        self._target_cols])
         H, W = camera.height_px, camera.width_px
         rows = np.linspace(0.0, 1.0, H)[:, None, None]
         self._background = np.broadcast_to(
@@ -104,22 +111,38 @@ class CameraImageRenderer:
         """
         x, R_wc = self.camera_pose(q_follower_rad)
         R_wi = self.camera.R_world_image(R_wc)
-        world: list[np.ndarray] = [self._static_tris]
-        cols: list[np.ndarray] = [self._static_cols]
+        # each part straight to image coordinates, one product per part into one buffer:
+        # p_image = (R_world_part p_part + t_world_part - x) R_wi
+        #         = p_part (R_world_part^T R_wi) + (t_world_part - x) R_wi
+        moves: list[tuple[np.ndarray, np.ndarray] | None] = [(np.eye(3), np.zeros(3))]
         if q_leader_rad is not None:
             poses = self._leader_poser.poses(np.asarray(q_leader_rad, dtype=float))
-            for link, tris, c in self._link_tris:
-                pose = poses[link]
-                world.append(tris @ pose.R_world_link.T + pose.p_world_m)
-                cols.append(c)
-        if p_target_world_m is not None:
-            world.append(self._target_tris + np.asarray(p_target_world_m, dtype=float))
-            cols.append(self._target_cols)
-        tris_image = (np.concatenate(world) - x) @ R_wi
+            moves += [(poses[link].R_world_link, poses[link].p_world_m)
+                      for link, _, _ in self._link_tris]
+        else:
+            moves += [None] * len(self._link_tris)
+        moves.append(None if p_target_world_m is None
+                     else (np.eye(3), np.asarray(p_target_world_m, dtype=float)))
+        out = self._buffer.reshape(-1, 3)
+        n = 0
+        keep = []
+        for flat, move in zip(self._flat, moves, strict=True):
+            k = flat.shape[0]
+            if move is not None:
+                R, t = move
+                np.matmul(flat, R.T @ R_wi, out=out[n:n + k])
+                out[n:n + k] += (t - x) @ R_wi
+                keep.append((n // 3, (n + k) // 3))
+            n += k
+        if len(keep) == len(self._flat):
+            tris_image, colours = self._buffer, self._colours
+        else:
+            tris_image = np.concatenate([self._buffer[a:b] for a, b in keep])
+            colours = np.concatenate([self._colours[a:b] for a, b in keep])
         image = self._background.copy()
         inv_depth = np.zeros(image.shape[:2])
         cam = self.camera
-        rasterize(image, inv_depth, tris_image, np.concatenate(cols), cam.focal_px,
+        rasterize(image, inv_depth, tris_image, colours, cam.focal_px,
                   cam.centre_px, cam.near_m, R_wi[2])
         if overlay is not None:
             overlay(image, inv_depth, x, R_wi)
