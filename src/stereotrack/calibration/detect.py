@@ -31,9 +31,16 @@ class Detection(NamedTuple):
 
 
 class MarkerDetector:
-    """Detects one marker (its dictionary and id) in pictures."""
+    """Detects one marker (its dictionary and id) in pictures.
 
-    def __init__(self, marker: MarkerSpec) -> None:
+    ``min_marker_distance_rate`` (None: OpenCV's 0.125) is the detector's
+    ``minMarkerDistanceRate``: of two candidate squares nearer than this share of the smaller
+    one's perimeter only one is kept, and the outline of a white plate around the marker with
+    a quiet zone of a quarter side or less is such a neighbour (0.05 keeps the marker).
+    """
+
+    def __init__(self, marker: MarkerSpec, min_marker_distance_rate: float | None = None
+                 ) -> None:
         cv2 = import_cv2()
         self._cv2 = cv2
         self.marker = marker
@@ -43,6 +50,8 @@ class MarkerDetector:
         params.cornerRefinementWinSize = 5
         params.cornerRefinementMaxIterations = 100
         params.cornerRefinementMinAccuracy = 1e-3
+        if min_marker_distance_rate is not None:
+            params.minMarkerDistanceRate = float(min_marker_distance_rate)
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
 
     def detect(self, image: np.ndarray) -> Detection | None:

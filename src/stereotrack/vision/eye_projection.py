@@ -87,12 +87,14 @@ def project_with_jacobian(eye: EyeModel, p_camera_m: np.ndarray
 
 def normalized_points(eye: EyeModel, uv_px: np.ndarray) -> np.ndarray:
     """(N, 2) undistorted normalized coordinates (x, y) = (X / Z, Y / Z) in the eye's optical
-    frame of pixels (N, 2) (OpenCV's iterative ``undistortPoints``)."""
+    frame of pixels (N, 2) (OpenCV's iterative undistortion, 30 steps at most)."""
     cv2 = import_cv2()
     pts = np.asarray(uv_px, dtype=np.float64).reshape(-1, 1, 2)
     if not any(eye.distortion):
         out = (pts.reshape(-1, 2) - (eye.cx_px, eye.cy_px)) / (eye.fx_px, eye.fy_px)
         return out
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-12)
-    return cv2.undistortPointsIter(pts, K_matrix(eye), np.asarray(eye.distortion), None, None,
-                                   crit).reshape(-1, 2)
+    K, dist = K_matrix(eye), np.asarray(eye.distortion)
+    if hasattr(cv2, "undistortPointsIter"):  # OpenCV 4
+        return cv2.undistortPointsIter(pts, K, dist, None, None, crit).reshape(-1, 2)
+    return cv2.undistortPoints(pts, K, dist, None, None, None, crit).reshape(-1, 2)  # 5

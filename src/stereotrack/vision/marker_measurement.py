@@ -11,8 +11,9 @@ the marker frame (:func:`tracked_point_in_marker_m` from the cell file's tool0 o
 Steps, per frame (:meth:`MarkerMeasurer.measure`):
 
 1. Each eye: the marker's corners z_ki (:class:`~stereotrack.calibration.detect.
-   MarkerDetector`, sub-pixel). An eye whose corners come within ``border_px`` of the image's
-   edge is dropped (a clipped sub-pixel window, a marker half out of view).
+   MarkerDetector`, sub-pixel; two markers of the id in one eye refuse the frame). An eye
+   whose corners come within ``border_px`` of the image's edge is dropped (a clipped
+   sub-pixel window, a marker half out of view).
 2. Two eyes: epipolar consistency. With E = [t_lr]_x R_lr (the right eye's pose in the left
    one's, T_lr = T_camera_left^-1 T_camera_right) and x_l, x_r the corners' undistorted
    normalized points, the Sampson distance in pixels
@@ -29,12 +30,14 @@ Steps, per frame (:meth:`MarkerMeasurer.measure`):
    nearly face-on has two poses that fit its corners almost equally well), after the rigid fit
    with two eyes. One eye alone (a mono rig, or the marker usable in one eye only) has only
    the marker's known size to give the range.
-4. Gauss-Newton from each start (a start turned less than 10 deg from one already fitted, or
-   from its minimum, is skipped) on the reprojection error over every corner of every eye
-   used, the pose perturbed as T (+) [w, d] = [R Exp(w), t + d] (:mod:`stereotrack.
-   calibration.transforms`), residual r_ki = pi_k(R c_i + t) - z_ki (:mod:`stereotrack.
-   vision.eye_projection`), Jacobian J (2 n x 6). With the corners' noise N(0, sigma^2 I) per
-   pixel coordinate, a minimum's pose covariance is Sigma = sigma^2 (J^T J)^-1 and its point's
+4. Gauss-Newton from each start (once a minimum is known, of an eye's two candidates only
+   the one farther from the minima found: its twin leads to one of them; a start turned less
+   than 1 deg from a minimum found is skipped) on the reprojection error over every corner of
+   every eye used, the pose perturbed as T (+) [w, d] = [R Exp(w), t + d]
+   (:mod:`stereotrack.calibration.transforms`), residual r_ki = pi_k(R c_i + t) - z_ki
+   (:mod:`stereotrack.vision.eye_projection`), Jacobian J (2 n x 6). With the corners' noise
+   N(0, sigma^2 I) per pixel coordinate, a minimum's pose covariance is
+   Sigma = sigma^2 (J^T J)^-1 and its point's
 
        C = G Sigma G^T,    G = dp / d[w, d] = [-R [p_marker_point]_x, I].
 
@@ -45,8 +48,10 @@ Steps, per frame (:meth:`MarkerMeasurer.measure`):
        w_j ~ exp(-(c_j - c_best) / (2 sigma^2)),
        cov_camera = sum_j w_j (C_j + (p_j - p_best) (p_j - p_best)^T).
 
-   One eye's J has a weak direction (range scales with the marker's apparent size only), so
-   its covariance is much larger along the line of sight than two eyes' (the disparity).
+   One eye has the range from the marker's apparent size only, two also from the disparity:
+   one eye's covariance is the larger, most along the line of sight (by how much depends on
+   the baseline against the marker's side: 1.8-3x the variance for the shipped 0.12 m pair
+   and a 0.15 m marker at 0.7-2 m).
 
 Rejections (the measurement has ``rejected`` set, NaN position and covariance; nothing is
 raised for what a picture can contain): ``"eye_count"``, ``"frame_size"`` (the frame is not the
@@ -81,8 +86,11 @@ REJECTIONS = ("eye_count", "frame_size", "nan_input", "not_found", "duplicate_id
               "epipolar", "behind_camera", "pnp_failed", "degenerate", "reprojection")
 """Every value ``MarkerMeasurement.rejected`` can take besides None (module docstring)."""
 
-_SAME_START_RAD = math.radians(10.0)
-"""A start turned less than this from one already fitted leads to the same minimum."""
+_SAME_START_RAD = math.radians(1.0)
+"""A start turned less than this from a minimum already found leads to that minimum."""
+_MIN_MARKER_DISTANCE_RATE = 0.05
+"""OpenCV's 0.125 drops a marker inside the outline of its white plate (:class:`~stereotrack.
+calibration.detect.MarkerDetector`): 7 of 300 rendered views missed with it, none with 0.05."""
 _EYE6 = np.eye(6)
 _NAN3 = np.full(3, np.nan)
 _NAN33 = np.full((3, 3), np.nan)
@@ -178,7 +186,7 @@ class MarkerMeasurer:
         self.rig, self.marker, self.p_marker_point_m = rig, marker, o
         self.sigma_px, self.epipolar_tol_px, self.border_px = sigma_px, epipolar_tol_px, border_px
         self.max_reprojection_rms_px, self.iterations = max_reprojection_rms_px, iterations
-        self._detector = MarkerDetector(marker)
+        self._detector = MarkerDetector(marker, _MIN_MARKER_DISTANCE_RATE)
         self._corners_m = marker.corners_marker_m()
         self._cv2 = import_cv2()
         self._K = tuple((K_matrix(e), np.asarray(e.distortion, dtype=float)) for e in rig.eyes)
@@ -247,15 +255,15 @@ class MarkerMeasurer:
                                     f"of the image's edge in eye(s) {clipped}")
             return self._refuse(t, "not_found", (), f"no marker of id {self.marker.id}")
         eyes = tuple(used)
-        starts: list[tuple[np.ndarray, np.ndarray]] = []
+        starts: list[list[tuple[np.ndarray, np.ndarray]]] = []
         if len(eyes) == 2:
             kabsch = self._stereo_start(t, z[0], z[1])
             if isinstance(kabsch, MarkerMeasurement):
                 return kabsch
-            starts.append(kabsch)
+            starts.append([kabsch])
         for k in eyes:
-            starts.extend(self._pnp_starts(k, z[k]))
-        if not starts:
+            starts.append(self._pnp_starts(k, z[k]))
+        if not any(starts):
             return self._refuse(t, "pnp_failed", eyes, "no pose in front of the eye")
         return self._fit(t, eyes, [z[k] for k in eyes], starts)
 
@@ -338,28 +346,33 @@ class MarkerMeasurer:
         return R, t, r, J, z_min
 
     def _fit(self, t_s: float, used: tuple[int, ...], z: list[np.ndarray],
-             starts: list[tuple[np.ndarray, np.ndarray]]) -> MarkerMeasurement:
-        """Step 4 from every start; the best minimum, the covariance over the plausible ones."""
+             starts: list[list[tuple[np.ndarray, np.ndarray]]]) -> MarkerMeasurement:
+        """Step 4 from the start groups (the rigid fit, each eye's IPPE twins); the best
+        minimum, the covariance over the plausible ones."""
         eyes = self._stacks[used]
         z = np.stack(z)
         o, s2 = self.p_marker_point_m, self.sigma_px ** 2
         minima = []  # (cost, p, cov)
         found: list[np.ndarray] = []
         behind_m: list[float] = []
-        for R0, t0 in starts:
-            if any(rotation_angle_rad(R0, Rf) < _SAME_START_RAD for Rf in found):
-                continue
-            R, t, r, J, z_min = self._gauss_newton(eyes, z, R0, t0)
-            found.extend((R0, R))
-            if z_min <= 0.0:
-                behind_m.append(z_min)
-                continue
-            JtJ = J.T @ J
-            if not np.all(np.isfinite(JtJ)) or np.linalg.cond(JtJ) > 1e14:
-                continue
-            G = np.hstack([-R @ _skew(o), np.eye(3)])
-            cov = G @ (s2 * np.linalg.inv(JtJ)) @ G.T
-            minima.append((float(r @ r), t + R @ o, 0.5 * (cov + cov.T)))
+        for group in starts:
+            if found and len(group) == 2:  # the twin nearer a minimum found leads to it
+                group = [max(group, key=lambda s: min(rotation_angle_rad(s[0], Rf)
+                                                      for Rf in found))]
+            for R0, t0 in group:
+                if any(rotation_angle_rad(R0, Rf) < _SAME_START_RAD for Rf in found):
+                    continue
+                R, t, r, J, z_min = self._gauss_newton(eyes, z, R0, t0)
+                found.append(R)
+                if z_min <= 0.0:
+                    behind_m.append(z_min)
+                    continue
+                JtJ = J.T @ J
+                if not np.all(np.isfinite(JtJ)) or np.linalg.cond(JtJ) > 1e14:
+                    continue
+                G = np.hstack([-R @ _skew(o), np.eye(3)])
+                cov = G @ (s2 * np.linalg.inv(JtJ)) @ G.T
+                minima.append((float(r @ r), t + R @ o, 0.5 * (cov + cov.T)))
         if not minima:
             if behind_m:
                 return self._refuse(t_s, "behind_camera", used, f"a fitted corner at depth "
