@@ -90,7 +90,8 @@ _SAME_START_RAD = math.radians(1.0)
 """A start turned less than this from a minimum already found leads to that minimum."""
 _MIN_MARKER_DISTANCE_RATE = 0.05
 """OpenCV's 0.125 drops a marker inside the outline of its white plate (:class:`~stereotrack.
-calibration.detect.MarkerDetector`): 7 of 300 rendered views missed with it, none with 0.05."""
+calibration.detect.MarkerDetector`): 7-15 of 300 rendered views (by the background) missed
+with it, none with 0.05."""
 _EYE6 = np.eye(6)
 _NAN3 = np.full(3, np.nan)
 _NAN33 = np.full((3, 3), np.nan)
