@@ -36,8 +36,12 @@ def test_one_stall_is_no_congestion_and_random_loss_turns_on_redundancy():
     ctl.update(VideoFeedback(3.0, loss=0.0, latency_s=0.6, t_report_s=3.0))  # a stall
     d, _ = _run(ctl, 3.5, 6.0, loss=0.0, latency_s=0.2)
     assert d.bitrate_bps == 4e6
-    d, _ = _run(ctl, 6.0, 12.0, loss=0.03, latency_s=0.2)  # 3 % random loss
+    d, _ = _run(ctl, 6.0, 12.0, loss=0.015, latency_s=0.2)  # 1.5 % random loss: two copies
     assert d.redundancy == 2 and d.bitrate_bps == ctl.bitrate_bps / 2 >= 2e6
+    d, _ = _run(ctl, 12.0, 18.0, loss=0.03, latency_s=0.2)  # 3 %: three
+    assert d.redundancy == 3 and d.bitrate_bps == ctl.bitrate_bps / 3
+    d, _ = _run(ctl, 18.0, 24.0, loss=0.012, latency_s=0.2)  # the loss it hides is there still
+    assert d.redundancy == 3
 
 
 def test_a_remb_says_how_far_not_whether_and_the_frame_rate_goes_last():

@@ -21,10 +21,14 @@ Every ``update`` (twice a second), with the worst viewer's figures:
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
   reports come back, a key frame (the viewer lost the picture), and no decrease for
   ``hold_s`` (the first reports count the cut's losses);
-* **redundancy**: once the loss exceeds ``loss_redundant`` (1 %), every packet is sent twice
-  (:func:`~stereotrack.video.rtc_setup.duplicate_rtp`), the encoder then at half the bitrate
-  (the bitrate here is the link's); it stays on (the loss it hides is the link's still), off
-  only when congested at the lowest bitrate on the smallest rung, before the frame rate;
+* **redundancy**: once the loss exceeds ``loss_redundant`` (1 %), every packet is sent twice,
+  and three times once it exceeds ``2.5 loss_redundant`` (2.5 %)
+  (:func:`~stereotrack.video.rtc_setup.duplicate_rtp`), the encoder then at a half or a third
+  of the bitrate (the bitrate here is the link's). A frame is some ten packets: at 3 % loss
+  with two copies about 1 % of the frames still lose a packet and wait a round trip for its
+  retransmission (the frames after it too), with three 0.03 %. It stays on (the loss it hides
+  is the link's still); one copy less only when congested at the lowest bitrate on the
+  smallest rung, before the frame rate;
 * the picture size follows the encoder's bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
   rung of ``scales`` down when ``bpp < bpp_low``, one up when the rung above would have
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
@@ -78,7 +82,7 @@ class RateDecision:
     key_frame: bool
     """The viewers need one now (reports back after a silence)."""
     redundancy: int = 1
-    """Copies of each packet."""
+    """Copies of each packet (1 to 3)."""
 
 
 class VideoRateControl:
@@ -184,9 +188,10 @@ class VideoRateControl:
             return self.decision()
         q = self.queueing_s(fb)
         loss = fb.loss or 0.0
-        if (self.redundancy == 1 and self.loss_redundant is not None
-                and loss > self.loss_redundant):
-            self.redundancy = 2
+        want = 1 if self.loss_redundant is None else (
+            3 if loss > 2.5 * self.loss_redundant else 2 if loss > self.loss_redundant else 1)
+        if want > self.redundancy:
+            self.redundancy = want
             self.changes += 1
             self._resize()
         queued = q is not None and q > self.queue_s
@@ -204,7 +209,7 @@ class VideoRateControl:
             if t - self._t_changed >= self.hold_s:
                 floor = target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1
                 if floor and self.redundancy > 1:
-                    self.redundancy = 1
+                    self.redundancy -= 1
                     self._t_changed = t
                     self.changes += 1
                 elif floor and self.min_fps * self.fps_divisor * 2 <= self.fps:

@@ -225,7 +225,7 @@ class VideoSender:
             track.sender = viewer.sender = sender
             observe_rtcp(sender, viewer.on_rtcp)
             await pc.setLocalDescription(await pc.createAnswer())
-            duplicate_rtp(sender.transport, lambda: self.control.redundancy > 1)
+            duplicate_rtp(sender.transport, lambda: self.control.redundancy)
         except Exception:
             await pc.close()
             raise

@@ -112,9 +112,9 @@ def observe_rtcp(sender: Any, callback: Any) -> None:
     sender._handle_rtcp_packet = handle
 
 
-def duplicate_rtp(dtls_transport: Any, enabled: Any, gap_s: float = 0.004) -> None:
-    """SRTP packets (not RTCP, not DTLS) sent over ``dtls_transport`` go twice, the copy
-    ``gap_s`` later, while ``enabled()``."""
+def duplicate_rtp(dtls_transport: Any, copies: Any, gap_s: float = 0.004) -> None:
+    """SRTP packets (not RTCP, not DTLS) sent over ``dtls_transport`` go ``copies()`` times
+    (1 to 3), each copy ``gap_s`` after the one before."""
     import asyncio
 
     ice = dtls_transport.transport
@@ -127,9 +127,11 @@ def duplicate_rtp(dtls_transport: Any, enabled: Any, gap_s: float = 0.004) -> No
     async def send(data: bytes) -> None:
         await original(data)
         # RTP version 2, payload type outside RTCP's 192..223 (RFC 5761)
-        if (enabled() and len(data) > 12 and data[0] >> 6 == 2
-                and not 192 <= data[1] <= 223):
-            asyncio.get_running_loop().call_later(gap_s, again, data)
+        n = min(3, int(copies()))
+        if n > 1 and len(data) > 12 and data[0] >> 6 == 2 and not 192 <= data[1] <= 223:
+            loop = asyncio.get_running_loop()
+            for k in range(1, n):
+                loop.call_later(k * gap_s, again, data)
 
     ice._send = send
 
