@@ -78,7 +78,7 @@ def test_one_process_renders_the_same_pictures_and_follows_the_joints(cell):
     q_l = np.radians(cell.leader.start_deg)
     state = {"q_l": q_l}
     with SimulatedSource(cell, lambda: (q_f, state["q_l"]), size_px=(320, 240),
-                         processes=False, meshes=False) as src:
+                         processes=False, meshes=False, stamp=False) as src:
         a = next_frame(src)
         state["q_l"] = q_l + np.radians([20.0, 0, 0, 0, 0, 0])
         while True:  # frames rendered before the change, then the new picture
@@ -86,7 +86,8 @@ def test_one_process_renders_the_same_pictures_and_follows_the_joints(cell):
             if not np.array_equal(b.eyes[0], a.eyes[0]):
                 break
     assert b.seq > a.seq
-    with SimulatedSource(cell, lambda: (q_f, q_l), size_px=(320, 240), meshes=False) as src:
+    with SimulatedSource(cell, lambda: (q_f, q_l), size_px=(320, 240), meshes=False,
+                         stamp=False) as src:
         c = next_frame(src)
     for e0, e1 in zip(a.eyes, c.eyes, strict=True):
         assert np.array_equal(e0, e1)
@@ -135,3 +136,21 @@ def test_closed_before_its_first_frame_it_stops_at_once(cell):
     src.close()
     assert not any(p.is_alive() for p in procs)
     assert src.read(0.1) is None and src.stats.ended
+
+
+def test_each_frame_carries_its_number_and_capture_time_in_the_left_eye():
+    from stereotrack.cell import default_cell_file
+    from stereotrack.video import read_stamp
+    from stereotrack.video.simulated_source import SimulatedSource
+
+    with SimulatedSource(default_cell_file(), size_px=(320, 240), eyes=2, fps=30.0,
+                         processes=False, meshes=False) as src:
+        frames = [f for f in (src.read(60.0) for _ in range(3)) if f is not None]
+    assert len(frames) == 3
+    for f in frames:
+        seq, t = read_stamp(f.eyes[0])
+        assert seq == f.seq and abs(t - f.t_capture_s) < 1e-6
+    with SimulatedSource(default_cell_file(), size_px=(320, 240), eyes=2, fps=30.0,
+                         processes=False, meshes=False, stamp=False) as src:
+        f = src.read(60.0)
+    assert f is not None and read_stamp(f.eyes[0]) is None

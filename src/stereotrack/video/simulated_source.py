@@ -15,6 +15,11 @@ Timing: every ``1 / fps`` the source calls ``joints()`` for ``(q_follower_rad, q
 gives fewer frames, never late ones (a :class:`~stereotrack.video.grab_loop.GrabLoop` drops the
 oldest). ``joints`` None: the cell file's start positions, a still picture.
 
+With ``stamp`` (the default) each frame carries the pixel stamp in its left eye's top-left band
+(:mod:`stereotrack.video.pixel_stamp`: its number and capture time), as the synthetic pattern
+does: the chain's latency, its lost frames and its recovery after a cut are read from what the
+viewer shows. A real camera has no stamp; a simulated one is an instrument.
+
 Cost: 12-14 ms of CPU per 640x480 eye with meshes (``../shared/reference/video.md``), so two
 eyes in one thread reach ~35 fps only on an idle core. With ``processes`` (the default) each
 eye renders in its own process (spawned: no fork of a threaded server), the meshes loaded and
@@ -161,14 +166,16 @@ class SimulatedSource:
     """Module docstring. Args: cell: the cell file (:class:`~stereotrack.cell.cell_file.
     CellFile`); joints: ``() -> (q_follower_rad, q_leader_rad)``; size_px, eyes, fps: as
     :func:`simulated_rig`; meshes: draw the leader's meshes (else boxes); processes: one
-    process per eye (else both eyes in the source's thread)."""
+    process per eye (else both eyes in the source's thread); stamp: the pixel stamp in the
+    left eye (module docstring)."""
 
     def __init__(self, cell: Any, joints: Joints | None = None, *,
                  size_px: tuple[int, int] | None = None, eyes: int | None = None,
                  fps: float | None = None, meshes: bool = True, processes: bool = True,
-                 worker_timeout_s: float = 120.0,
+                 worker_timeout_s: float = 120.0, stamp: bool = True,
                  clock: Callable[[], float] = time.perf_counter) -> None:
         self.rig = simulated_rig(cell, size_px, eyes, fps)
+        self.stamp = bool(stamp)
         self.fps, self.eyes, self.size_px = self.rig.fps, len(self.rig.eyes), self.rig.size_px
         self._cell, self._meshes, self._timeout_s = cell, meshes, worker_timeout_s
         q0 = (np.radians(cell.follower.start_deg), np.radians(cell.leader.start_deg))
@@ -283,7 +290,12 @@ class SimulatedSource:
         return self._loop.stats
 
     def read(self, timeout_s: float) -> VideoFrame | None:
-        return self._loop.read(timeout_s)
+        frame = self._loop.read(timeout_s)
+        if frame is not None and self.stamp and frame.size_px[0] >= 128:  # the stamp's least
+            from stereotrack.video.pixel_stamp import stamp
+
+            stamp(frame.eyes[0], frame.seq, frame.t_capture_s)  # the frame's own copy
+        return frame
 
     def close(self) -> None:
         self._closing = True  # a wait for the eyes' processes gives up at once
