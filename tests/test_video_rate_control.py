@@ -70,18 +70,27 @@ def test_a_silence_changes_nothing_and_asks_for_a_key_frame_after():
 
 def test_a_busy_machine_takes_the_size_down_and_keeps_it_there_on_a_clean_link():
     ctl = VideoRateControl((1280, 480), 25.0, start_bps=4e6, max_bps=8e6, loss_redundant=None)
-    d, t = _run(ctl, 0.0, 4.0, loss=0.0, rtt_s=0.3, cpu_share=0.3)
+    # the set-up's CPU (the first warmup_s) is no reason
+    d, t = _run(ctl, 0.0, 3.0, loss=0.0, rtt_s=0.3, cpu_share=1.2, encode_share=0.2)
     top = ctl.rung
-    d, t = _run(ctl, t, t + 1.0, loss=0.0, rtt_s=0.3, cpu_share=0.9)  # two updates over
-    assert ctl.rung == top + 1 and ctl.history[-1][3] == "cpu 90%"
-    # a clean link would take it up again; the machine's share, scaled back up, forbids it
-    d, t = _run(ctl, t, t + 60.0, loss=0.0, rtt_s=0.3, cpu_share=0.9 * (0.75 ** 2))
+    d, t = _run(ctl, t, 5.0, loss=0.0, rtt_s=0.3, cpu_share=0.3, encode_share=0.2)
+    assert ctl.rung == top
+    d, t = _run(ctl, t, t + 1.0, loss=0.0, rtt_s=0.3, cpu_share=0.9, encode_share=0.6)
+    assert ctl.rung == top + 1 and ctl.history[-1][3] == "cpu 90%"  # two updates over
+    # a clean link would take it up again; the encoder's share, scaled back up, forbids it
+    enc = 0.6 * 0.75 ** 2
+    d, t = _run(ctl, t, t + 60.0, loss=0.0, rtt_s=0.3, cpu_share=0.2 + enc, encode_share=enc)
     assert ctl.rung == top + 1 and not ctl.cpu_affords(top)
     assert d.bitrate_bps == 8e6  # the bitrate climbed: only the size is held
+    # the rest of the process (per packet) does not scale with the pixels: a small encoder's
+    # share lets the size up again
+    d, t = _run(ctl, t, t + 30.0, loss=0.0, rtt_s=0.3, cpu_share=0.5, encode_share=0.05)
+    assert ctl.rung == top and ctl.cpu_affords(top)
     # one stalled update is no reason
     ctl2 = VideoRateControl((1280, 480), 25.0, start_bps=4e6, loss_redundant=None)
-    _run(ctl2, 0.0, 4.0, loss=0.0, rtt_s=0.3, cpu_share=0.3)
+    _run(ctl2, 0.0, 6.0, loss=0.0, rtt_s=0.3, cpu_share=0.3, encode_share=0.2)
     r = ctl2.rung
-    ctl2.update(VideoFeedback(4.0, loss=0.0, rtt_s=0.3, t_report_s=4.0, cpu_share=1.5))
-    _run(ctl2, 4.5, 6.0, loss=0.0, rtt_s=0.3, cpu_share=0.3)
+    ctl2.update(VideoFeedback(6.0, loss=0.0, rtt_s=0.3, t_report_s=6.0, cpu_share=1.5,
+                              encode_share=1.0))
+    _run(ctl2, 6.5, 8.0, loss=0.0, rtt_s=0.3, cpu_share=0.3, encode_share=0.2)
     assert ctl2.rung == r

@@ -34,11 +34,13 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
   smallest rung and still congested, and restored once clean;
 * **the machine's share**: the video process's CPU time over the wall time (``cpu_share``, 1.0 =
-  one core) grows with the picture's pixels; over ``cpu_high`` in two updates running (one is a
-  stall), one rung down, whatever the link affords; a rung up only when the share predicted for
-  it (the measured one scaled by the pixels) stays under ``cpu_high``. On the cell PC the
-  video must never take the control loops' core (a 2-core PC: the RSI answers, the
-  controllers, the rendering all share it).
+  one core), of which the encoder's (``encode_share``) grows with the picture's pixels and the
+  rest (capture, RTP, encryption: per packet) does not; over ``cpu_high`` in two updates
+  running (one is a stall), one rung down, whatever the link affords; a rung up only when the
+  share predicted for it (the rest, plus the encoder's scaled by the pixels) stays under
+  ``cpu_high``. Not in the first ``warmup_s`` (the connection's set-up is no steady cost). On
+  the cell PC the video must never take the control loops' core (a 2-core PC: the RSI
+  answers, the controllers, the rendering all share it).
 
 The encoder reopens (a key frame) on each change, so a bitrate change smaller than
 ``min_change`` of the current one is not made. Pure: no clock of its own, no sockets.
@@ -69,6 +71,8 @@ class VideoFeedback:
     cpu_share: float | None = None
     """The video process's CPU time over the wall time since the last update (1.0: one core),
     None: not measured."""
+    encode_share: float | None = None
+    """The encoder's part of it (None: take all of it as the encoder's)."""
 
 
 @dataclass(frozen=True)
@@ -114,8 +118,9 @@ class VideoRateControl:
         self.delay_floor_bps = float(delay_floor_bps)
         self.warmup_s = float(warmup_s)
         self.cpu_high = float(cpu_high)
-        self._cpu: tuple[float, int] | None = None
-        """(share, the rung it was measured on), the latest."""
+        self._cpu: tuple[float, float, int] | None = None
+        """(share, the encoder's share, the rung they were measured on), the latest."""
+        self._t_cpu_first: float | None = None
         self._cpu_over_before = False
         self._rung_seen = -1
         self.redundancy = 1
@@ -246,28 +251,39 @@ class VideoRateControl:
             self.changes += 1
             self._resize()
             self.history.append((round(t, 2), round(target), self.rung, why))
+        elif (clean and self.rung > 0 and t - self._t_changed >= self.clean_s
+              and self._bpp(self.rung - 1) > self.bpp_high and self.cpu_affords(self.rung - 1)):
+            self.rung -= 1  # the bitrate at its top (or still): the size up once it is affordable
+            self._t_changed = t
+            self.changes += 1
+            self.history.append((round(t, 2), round(self.bitrate_bps), self.rung, "size up"))
         return self.decision(key)
 
     def cpu_affords(self, rung: int) -> bool:
-        """The share predicted on ``rung`` (the measured one scaled by the pixels) is under
-        ``cpu_high`` (True before any measurement)."""
+        """The share predicted on ``rung`` (module docstring) is under ``cpu_high`` (True
+        before any measurement)."""
         if self._cpu is None:
             return True
-        share, measured_on = self._cpu
+        share, encode, measured_on = self._cpu
         ratio = (self.scales[rung] / self.scales[measured_on]) ** 2
-        return share * ratio <= self.cpu_high
+        return (share - encode) + encode * ratio <= self.cpu_high
 
     def _cpu_step(self, fb: VideoFeedback) -> bool:
         """The machine's share (module docstring): True when it took a rung down now."""
         share = fb.cpu_share
         if share is None or not math.isfinite(share) or share < 0:
             return False
-        if self._rung_seen != self.rung:  # measured across a change of size: not this rung's
-            self._cpu_over_before = False
+        if self._t_cpu_first is None:
+            self._t_cpu_first = fb.t_s
+        if self._rung_seen != self.rung or fb.t_s - self._t_cpu_first < self.warmup_s:
+            self._cpu_over_before = False  # measured across a change of size, or the set-up
             return False
-        self._cpu = (float(share), self.rung)
+        encode = fb.encode_share
+        encode = share if encode is None or not math.isfinite(encode) else min(share, encode)
+        self._cpu = (float(share), float(max(0.0, encode)), self.rung)
         over = share > self.cpu_high
-        down = over and self._cpu_over_before and self.rung < len(self.scales) - 1
+        down = (over and self._cpu_over_before and self.rung < len(self.scales) - 1
+                and encode > 0.0)
         self._cpu_over_before = over and not down
         if down:
             self.rung += 1

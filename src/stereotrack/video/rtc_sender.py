@@ -147,7 +147,7 @@ class VideoSender:
         self.cpu_share: float | None = None
         """This process's CPU time over the wall time between the last two control steps
         (1.0: one core; the rate control's machine share)."""
-        self._cpu_mark: tuple[float, float] | None = None
+        self._cpu_mark: tuple[float, float, float] | None = None
         """The asyncio thread's CPU time (aiortc: packing, SRTP, RTCP, ICE)."""
         self.t_last_frame_s: float | None = None
         self._sent_times: deque[tuple[float, int]] = deque(maxlen=1000)
@@ -291,10 +291,13 @@ class VideoSender:
     async def _control_step(self) -> None:
         self.loop_cpu_s = time.thread_time()
         now = time.perf_counter()
-        cpu = time.process_time()
+        cpu, enc = time.process_time(), self.encode_cpu_s
+        encode_share = None
         if self._cpu_mark is not None and now > self._cpu_mark[0]:
-            self.cpu_share = (cpu - self._cpu_mark[1]) / (now - self._cpu_mark[0])
-        self._cpu_mark = (now, cpu)
+            dt = now - self._cpu_mark[0]
+            self.cpu_share = (cpu - self._cpu_mark[1]) / dt
+            encode_share = (enc - self._cpu_mark[2]) / dt
+        self._cpu_mark = (now, cpu, enc)
         worst: dict[str, Any] = {"loss": None, "rtt": None, "lat": None, "remb": None,
                                  "t_report": None}
         for v in list(self.viewers.values()):
@@ -315,7 +318,7 @@ class VideoSender:
             return
         d = self.control.update(VideoFeedback(now, worst["loss"], worst["rtt"], worst["lat"],
                                               worst["remb"], worst["t_report"],
-                                              self.cpu_share))
+                                              self.cpu_share, encode_share))
         with self._lock:
             if d.key_frame:
                 for v in self.viewers.values():
