@@ -94,3 +94,20 @@ def test_a_busy_machine_takes_the_size_down_and_keeps_it_there_on_a_clean_link()
                               encode_share=1.0))
     _run(ctl2, 6.5, 8.0, loss=0.0, rtt_s=0.3, cpu_share=0.3, encode_share=0.2)
     assert ctl2.rung == r
+
+
+def test_below_the_capacity_a_queue_came_at_the_bitrate_stays_a_while():
+    """A queue at 2 Mbit/s: back up to 85 % of it, no further for ceiling_s (a climb past the
+    capacity is a latency peak each time), then up again; a loss burst is no capacity."""
+    ctl = VideoRateControl((1280, 480), 25.0, start_bps=2e6, max_bps=6e6, loss_redundant=None)
+    _run(ctl, 0.0, 3.0, loss=0.0, rtt_s=0.3)
+    d, t = _run(ctl, 3.0, 4.5, loss=0.0, rtt_s=0.6)  # a queue at 2 Mbit/s
+    assert ctl.ceiling_bps == 2e6 and d.bitrate_bps < 2e6
+    d, t = _run(ctl, t, 30.0, loss=0.0, rtt_s=0.3)
+    assert 0.85 * 2e6 / 1.15 <= d.bitrate_bps <= 0.85 * 2e6  # the last step, if under 8 %, not
+    d, t = _run(ctl, t, 60.0, loss=0.0, rtt_s=0.3)
+    assert ctl.ceiling_bps is None and d.bitrate_bps > 2e6
+    ctl2 = VideoRateControl((1280, 480), 25.0, start_bps=2e6, loss_redundant=None)
+    _run(ctl2, 0.0, 3.0, loss=0.0, rtt_s=0.3)
+    _run(ctl2, 3.0, 4.5, loss=0.3, rtt_s=0.3)  # a loss burst
+    assert ctl2.ceiling_bps is None

@@ -12,10 +12,13 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
   a full queue, takes the bitrate lower);
 * **clean** (queueing under ``queue_s / 2``, loss under ``loss_low``) for ``clean_s``: the
-  bitrate times ``increase`` (1.15), up to ``max_bps``. A REMB (the receiver's delay-based
-  estimate) says how far down when congested (at most halved per step), never whether
-  (aiortc's, on a jittery link, stays far below what the link carries), and never below
-  ``delay_floor_bps``;
+  bitrate times ``increase`` (1.15), up to ``max_bps``; once a queue came at a bitrate (the
+  link's capacity, found; a loss burst is none), up to ``probe_below`` (0.85) of it only, for
+  ``ceiling_s`` (30 s), then up again as before (the capacity may have grown): a climb past
+  the capacity is a queue, and a latency peak, each time, so once per ``ceiling_s`` at most.
+  A REMB (the receiver's delay-based estimate) says how far down when congested (at most
+  halved per step), never whether (aiortc's, on a jittery link, stays far below what the
+  link carries), and never below ``delay_floor_bps``;
 * **warm-up**: no decrease in the first ``warmup_s`` of reports (the connection's first
   key frame and set-up look like a queue);
 * **silent** (no receiver report for ``silent_s``: a cut link): nothing changes; when the
@@ -101,7 +104,8 @@ class VideoRateControl:
                  clean_s: float = 3.0, silent_s: float = 1.0, bpp_low: float = 0.045,
                  bpp_high: float = 0.09, min_fps: float = 10.0, min_change: float = 0.08,
                  loss_redundant: float | None = 0.01, delay_floor_bps: float = 1e6,
-                 warmup_s: float = 3.0, cpu_high: float = 0.6) -> None:
+                 warmup_s: float = 3.0, cpu_high: float = 0.6, probe_below: float = 0.85,
+                 ceiling_s: float = 30.0) -> None:
         self.size_px = (int(size_px[0]), int(size_px[1]))
         self.fps = float(fps)
         self.min_bps, self.max_bps = float(min_bps), float(max_bps)
@@ -118,6 +122,12 @@ class VideoRateControl:
         self.delay_floor_bps = float(delay_floor_bps)
         self.warmup_s = float(warmup_s)
         self.cpu_high = float(cpu_high)
+        self.probe_below = float(probe_below)
+        self.ceiling_s = float(ceiling_s)
+        self.ceiling_bps: float | None = None
+        """The bitrate the last queue came at (None: none lately)."""
+        self._t_ceiling = -math.inf
+        self._queue_episode = False
         self._cpu: tuple[float, float, int] | None = None
         """(share, the encoder's share, the rung they were measured on), the latest."""
         self._t_cpu_first: float | None = None
@@ -204,6 +214,7 @@ class VideoRateControl:
             self._t_first_s = t
         congested = (loss > self.loss_high or (queued and self._queued_before)) and (
             t - self._t_back_s >= self.hold_s) and t - self._t_first_s >= self.warmup_s
+        a_queue = congested and queued and self._queued_before and loss <= self.loss_high
         self._queued_before = queued
         clean = loss < self.loss_low and (q is None or q < self.queue_s / 2)
         why = (f"loss {loss:.0%}" if loss > self.loss_high else
@@ -223,8 +234,12 @@ class VideoRateControl:
                     self.changes += 1
                 lowest = self.min_bps if loss > self.loss_high else max(
                     self.min_bps, min(self.delay_floor_bps, target))
+                if a_queue and not self._queue_episode:  # the link's capacity: where the
+                    self.ceiling_bps, self._t_ceiling = target, t  # queue began (not a loss's)
+                self._queue_episode = self._queue_episode or a_queue
                 target = max(target * self.decrease, lowest)
         elif clean:
+            self._queue_episode = False
             if self._t_clean_since is None:
                 self._t_clean_since = t
             elif t - self._t_clean_since >= self.clean_s and t - self._t_changed >= self.hold_s:
@@ -233,7 +248,7 @@ class VideoRateControl:
                     self._t_changed = t
                     self.changes += 1
                 else:
-                    target = target * self.increase
+                    target = self._increased(target, t)
                 self._t_clean_since = t
         else:
             self._t_clean_since = None
@@ -258,6 +273,16 @@ class VideoRateControl:
             self.changes += 1
             self.history.append((round(t, 2), round(self.bitrate_bps), self.rung, "size up"))
         return self.decision(key)
+
+    def _increased(self, target: float, t: float) -> float:
+        """The clean link's next bitrate: ``increase`` up to ``max_bps``, and once a queue came
+        at a bitrate, to ``probe_below`` of it only, until ``ceiling_s`` has passed (module
+        docstring)."""
+        c = self.ceiling_bps
+        if c is not None and t - self._t_ceiling > self.ceiling_s:
+            c = self.ceiling_bps = None
+        up = target * self.increase
+        return up if c is None else max(target, min(up, self.probe_below * c))
 
     def cpu_affords(self, rung: int) -> bool:
         """The share predicted on ``rung`` (module docstring) is under ``cpu_high`` (True
