@@ -77,6 +77,8 @@ def test_a_busy_machine_takes_the_size_down_and_keeps_it_there_on_a_clean_link()
     assert ctl.rung == top
     d, t = _run(ctl, t, t + 1.0, loss=0.0, rtt_s=0.3, cpu_share=0.9, encode_share=0.6)
     assert ctl.rung == top + 1 and ctl.history[-1][3] == "cpu 90%"  # two updates over
+    _run(ctl, t, t + 1.0, loss=0.0, rtt_s=0.3, cpu_share=0.2, encode_share=0.01)
+    assert not ctl.cpu_affords(top)  # not up again for ceiling_s, however cheap it looks now
     # a clean link would take it up again; the encoder's share, scaled back up, forbids it
     enc = 0.6 * 0.75 ** 2
     d, t = _run(ctl, t, t + 60.0, loss=0.0, rtt_s=0.3, cpu_share=0.2 + enc, encode_share=enc)

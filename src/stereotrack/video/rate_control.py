@@ -37,13 +37,14 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
   smallest rung and still congested, and restored once clean;
 * **the machine's share**: the video process's CPU time over the wall time (``cpu_share``, 1.0 =
-  one core), of which the encoder's (``encode_share``) grows with the picture's pixels and the
-  rest (capture, RTP, encryption: per packet) does not; over ``cpu_high`` in two updates
-  running (one is a stall), one rung down, whatever the link affords; a rung up only when the
-  share predicted for it (the rest, plus the encoder's scaled by the pixels) stays under
-  ``cpu_high``. Not in the first ``warmup_s`` (the connection's set-up is no steady cost). On
-  the cell PC the video must never take the control loops' core (a 2-core PC: the RSI
-  answers, the controllers, the rendering all share it).
+  one core), of which the capture thread's (``encode_share``: the picture and its encoding)
+  grows with the picture's pixels and the rest (RTP, encryption: per packet) does not; over
+  ``cpu_high`` in two updates running (one is a stall), one rung down, whatever the link
+  affords, and no rung up for ``ceiling_s`` after; a rung up only when the share predicted for
+  it (the rest, plus the capture's scaled by the pixels) stays under ``cpu_high``. Not in
+  the first ``warmup_s`` (the connection's set-up is no steady cost). On the cell PC the
+  video must never take the control loops' core (a 2-core PC: the RSI answers, the
+  controllers, the rendering all share it).
 
 The encoder reopens (a key frame) on each change, so a bitrate change smaller than
 ``min_change`` of the current one is not made. Pure: no clock of its own, no sockets.
@@ -75,7 +76,8 @@ class VideoFeedback:
     """The video process's CPU time over the wall time since the last update (1.0: one core),
     None: not measured."""
     encode_share: float | None = None
-    """The encoder's part of it (None: take all of it as the encoder's)."""
+    """The part of it that grows with the pixels (the capture thread's: the picture and its
+    encoding; None: all of it)."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,8 @@ class VideoRateControl:
         self._cpu: tuple[float, float, int] | None = None
         """(share, the encoder's share, the rung they were measured on), the latest."""
         self._t_cpu_first: float | None = None
+        self._cpu_hold_until = -math.inf
+        self._now = -math.inf
         self._cpu_over_before = False
         self._rung_seen = -1
         self.redundancy = 1
@@ -190,7 +194,7 @@ class VideoRateControl:
         return d
 
     def _update(self, fb: VideoFeedback) -> RateDecision:
-        t = fb.t_s
+        t = self._now = fb.t_s
         if fb.t_report_s is None or t - fb.t_report_s > self.silent_s:
             self._silent = fb.t_report_s is not None
             self._t_clean_since = None
@@ -287,6 +291,8 @@ class VideoRateControl:
     def cpu_affords(self, rung: int) -> bool:
         """The share predicted on ``rung`` (module docstring) is under ``cpu_high`` (True
         before any measurement)."""
+        if self._now < self._cpu_hold_until:
+            return False
         if self._cpu is None:
             return True
         share, encode, measured_on = self._cpu
@@ -313,6 +319,7 @@ class VideoRateControl:
         if down:
             self.rung += 1
             self._t_changed = fb.t_s
+            self._cpu_hold_until = fb.t_s + self.ceiling_s
             self.changes += 1
             self.history.append((round(fb.t_s, 2), round(self.bitrate_bps), self.rung,
                                  f"cpu {share:.0%}"))

@@ -291,7 +291,7 @@ class VideoSender:
     async def _control_step(self) -> None:
         self.loop_cpu_s = time.thread_time()
         now = time.perf_counter()
-        cpu, enc = time.process_time(), self.encode_cpu_s
+        cpu, enc = time.process_time(), self.capture_cpu_s  # capture + encode: per pixel
         encode_share = None
         if self._cpu_mark is not None and now > self._cpu_mark[0]:
             dt = now - self._cpu_mark[0]
