@@ -113,3 +113,14 @@ def test_below_the_capacity_a_queue_came_at_the_bitrate_stays_a_while():
     _run(ctl2, 0.0, 3.0, loss=0.0, rtt_s=0.3)
     _run(ctl2, 3.0, 4.5, loss=0.3, rtt_s=0.3)  # a loss burst
     assert ctl2.ceiling_bps is None
+
+
+def test_frames_not_presented_are_a_congestion_the_copies_hide_never_a_reason_for_more():
+    """Three copies of each packet into a full link: the receiver's report sees no loss, but a
+    quarter of the frames never shows: the bitrate goes down, the copies stay as they are."""
+    ctl = VideoRateControl((1280, 480), 25.0, start_bps=4e6, max_bps=6e6)
+    _run(ctl, 0.0, 4.0, loss=0.015, rtt_s=0.3)
+    assert ctl.redundancy == 2
+    before = ctl.bitrate_bps
+    d, _ = _run(ctl, 4.0, 6.0, loss=0.0, rtt_s=0.3, frame_loss=0.25)
+    assert d.bitrate_bps < before and ctl.redundancy == 2

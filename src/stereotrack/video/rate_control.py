@@ -6,7 +6,9 @@ Every ``update`` (twice a second), with the worst viewer's figures:
 
 * **congested** when the queueing delay (the round trip, or the glass-to-glass latency, over
   its minimum seen) exceeds ``queue_s`` in two updates running (one is a stall of the
-  machine's, not a queue), or the loss fraction exceeds ``loss_high`` (a lossy
+  machine's, not a queue), or the loss fraction (the receiver report's, or the share of the
+  frames sent that were not presented, ``frame_loss``: with copies of each packet the
+  receiver's report no longer sees a full link's drops) exceeds ``loss_high`` (a lossy
   link's random loss, a few per cent, is no congestion: retransmission covers it): the bitrate
   times ``decrease`` (0.7), at most once per ``hold_s``; for a delay alone not below
   ``delay_floor_bps`` (a starved machine's delays look like a queue: only a link that drops,
@@ -75,6 +77,8 @@ class VideoFeedback:
     cpu_share: float | None = None
     """The video process's CPU time over the wall time since the last update (1.0: one core),
     None: not measured."""
+    frame_loss: float | None = None
+    """The share of the frames sent lately that no viewer presented (None: not known)."""
     encode_share: float | None = None
     """The part of it that grows with the pixels (the capture thread's: the picture and its
     encoding; None: all of it)."""
@@ -206,9 +210,14 @@ class VideoRateControl:
         if self._cpu_step(fb):
             return self.decision()
         q = self.queueing_s(fb)
-        loss = fb.loss or 0.0
+        random_loss = fb.loss or 0.0
         want = 1 if self.loss_redundant is None else (
-            3 if loss > 2.5 * self.loss_redundant else 2 if loss > self.loss_redundant else 1)
+            3 if random_loss > 2.5 * self.loss_redundant else
+            2 if random_loss > self.loss_redundant else 1)
+        # the frames that did not arrive: the copies hide a full link's drops from the
+        # receiver's report; a congestion, never a reason for more copies
+        frame_loss = fb.frame_loss if t - self._t_back_s >= 3.0 else None  # not the cut's
+        loss = max(random_loss, frame_loss or 0.0)
         if want > self.redundancy:
             self.redundancy = want
             self.changes += 1

@@ -142,6 +142,8 @@ class VideoSender:
         self.loop_cpu_s = 0.0
         self.recording: Any = None
         """The video recording (module docstring), None: none."""
+        self._sent_capture: deque[float] = deque(maxlen=512)
+        """The capture times of the frames sent lately (the frame loss's)."""
         self._seq_at: deque[tuple[float, int]] = deque(maxlen=512)
         """(capture time, frame number) of the latest frames: a presented frame's number."""
         self.cpu_share: float | None = None
@@ -316,13 +318,29 @@ class VideoSender:
                     worst[k] = min(worst[k], x) if k in ("remb", "t_report") else max(worst[k], x)
         if not self.viewers:
             return
-        d = self.control.update(VideoFeedback(now, worst["loss"], worst["rtt"], worst["lat"],
-                                              worst["remb"], worst["t_report"],
-                                              self.cpu_share, encode_share))
+        d = self.control.update(VideoFeedback(
+            now, worst["loss"], worst["rtt"], worst["lat"], worst["remb"], worst["t_report"],
+            cpu_share=self.cpu_share, encode_share=encode_share,
+            frame_loss=self._frame_loss(now)))
         with self._lock:
             if d.key_frame:
                 for v in self.viewers.values():
                     v.key_wanted = True
+
+    def _frame_loss(self, now: float, window_s: float = 2.0, wait_s: float = 0.8
+                    ) -> float | None:
+        """The share of the frames sent with a capture time in [now - wait - window, now -
+        wait] that the worst viewer has not presented (None: fewer than 10 sent): a frame that
+        came late past ``wait_s`` counts as lost too (a full link's queue)."""
+        lo, hi = now - wait_s - window_s, now - wait_s
+        sent = sum(1 for t in list(self._sent_capture) if lo <= t <= hi)
+        if sent < 10 or not self.viewers:
+            return None
+        worst = 0.0
+        for v in list(self.viewers.values()):
+            shown = sum(1 for t, lat in list(v.latencies) if lo <= t - lat <= hi)
+            worst = max(worst, 1.0 - min(1.0, shown / sent))
+        return worst
 
     # -- the capture thread ------------------------------------------------------------------
     def _capture(self) -> None:
@@ -379,6 +397,8 @@ class VideoSender:
         t0 = time.thread_time()
         out = enc.encode(frame)
         self.encode_cpu_s += time.thread_time() - t0
+        if out:
+            self._sent_capture.append(frame.t_capture_s)
         for ef in out:
             self.frames_encoded += 1
             self._sent_times.append((time.perf_counter(), len(ef.data)))
