@@ -142,7 +142,7 @@ class VideoRateControl:
         self._cpu_over_before = False
         self._rung_seen = -1
         self.redundancy = 1
-        """Copies of each packet sent (1, or 2 on a lossy link)."""
+        """Copies of each packet sent (1 to 3: a lossy link, module docstring)."""
         self.rtt_min_s = math.inf
         self.latency_min_s = math.inf
         self.changes = 0
