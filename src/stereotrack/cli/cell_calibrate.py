@@ -144,7 +144,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     elif args.mode == "rsi":
         from stereotrack.cli.cell_calibrate_live import calibrate_real_cell
 
-        calibration, drive = calibrate_real_cell(args, cell)
+        calibration, drive = calibrate_real_cell(args, cell, _count(args.images))
     else:
         from stereotrack.calibration.dataset import read_dataset
         from stereotrack.calibration.procedure import calibrate_frames

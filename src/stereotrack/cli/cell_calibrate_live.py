@@ -80,8 +80,10 @@ def _camera(spec: str, cell: Any) -> Any:
                             "close) or a camera source (read, close)", type(source).__name__)
 
 
-def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
-    """The live drive over the cell file's robots, then the solve: (Calibration, RsiLiveDrive).
+def calibrate_real_cell(args: argparse.Namespace, cell: Any, n_images: int
+                        ) -> tuple[Any, Any]:
+    """The live drive over the cell file's robots through ``n_images`` planned poses, then the
+    solve: (Calibration, RsiLiveDrive).
     Refuses, before any socket is bound, without an enabling input (the dead-man: the cell
     file's gamepad or keyboard, as ``cell run``) or without a camera."""
     from stereotrack.calibration.cell_model import CellModel
@@ -89,7 +91,6 @@ def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
     from stereotrack.calibration.rsi_live import plan_rsi_poses, run_live_rsi
     from stereotrack.cell.operator_input import require_human_input
     from stereotrack.cell.run import operator_input
-    from stereotrack.cli.cell_calibrate import _count
 
     require_human_input(cell.operator.input, f"{cell.source}: [operator] input",
                         "--live --simulated drives the emulated cell")
@@ -99,7 +100,7 @@ def calibrate_real_cell(args: argparse.Namespace, cell: Any) -> tuple[Any, Any]:
                                 "--live --simulated runs on the emulated cell)", "none")
     model = CellModel(cell)
     follower, leader = model.follower(model.Z_nominal), model.leader(model.X_nominal)
-    poses = plan_rsi_poses(cell, follower, leader, _count(args.images), args.seed)
+    poses = plan_rsi_poses(cell, follower, leader, n_images, args.seed)
     source = _camera(args.camera, cell)
     try:
         operator = operator_input(cell)

@@ -34,6 +34,7 @@ from functools import cache
 from typing import Any
 
 from stereotrack.errors import StereotrackError
+from stereotrack.json_figures import finite
 from stereotrack.remote.schemas import SCHEMAS
 
 __all__ = ["CellState", "CellStatus", "ImageFrame", "LinkQuality", "MessageDroppedError",
@@ -157,23 +158,12 @@ class ImageFrame:
 _KIND_OF = {SetPoint: "setpoint", CellStatus: "status", CellState: "state", ImageFrame: "image"}
 
 
-def _clean(value: Any) -> Any:
-    """Finite numbers only (a NaN or infinity becomes null); tuples become lists."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    return value
-
-
 def encode(message: SetPoint | CellStatus | CellState | ImageFrame) -> bytes:
     """The message's payload (JSON; for an image the header then the JPEG)."""
     kind = _KIND_OF[type(message)]
     body = asdict(message)
     jpeg = body.pop("jpeg", None)
-    doc = {"schema": f"stereotrack.remote.{kind}/1", **_clean(body)}
+    doc = {"schema": f"stereotrack.remote.{kind}/1", **finite(body)}
     if kind == "image":
         doc["encoding"] = "jpeg"
     text = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
