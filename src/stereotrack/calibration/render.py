@@ -76,6 +76,46 @@ class RenderedImage:
     """(4, 2) the marker's corners as drawn (true pose, with the drawn noise; None: not drawn)."""
 
 
+def warp_onto(image: np.ndarray, texture: np.ndarray, H: np.ndarray) -> bool:
+    """Paint ``texture`` (2-D uint8, its pixels' centres at integers) into ``image`` (H x W
+    grey, or H x W x 3: the same grey in each channel; uint8 rounded, or float) through the
+    homography ``H`` (texture to image pixels), anti-aliased: warped ``_SUPERSAMPLE`` times
+    finer over the texture's bounding box, averaged down, blended by its coverage. False when
+    nothing of it lands in the picture (or it is behind the camera)."""
+    cv2 = import_cv2()
+    h_t, w_t = texture.shape
+    plate = np.array([[-0.5, -0.5, 1], [w_t - 0.5, -0.5, 1], [w_t - 0.5, h_t - 0.5, 1],
+                      [-0.5, h_t - 0.5, 1]]) @ H.T
+    if np.any(plate[:, 2] <= 0.0):
+        return False
+    plate = plate[:, :2] / plate[:, 2:]
+    rows, cols = image.shape[:2]
+    u0 = max(int(np.floor(plate[:, 0].min())) - 1, 0)
+    v0 = max(int(np.floor(plate[:, 1].min())) - 1, 0)
+    u1 = min(int(np.ceil(plate[:, 0].max())) + 2, cols)
+    v1 = min(int(np.ceil(plate[:, 1].max())) + 2, rows)
+    if u1 <= u0 or v1 <= v0:
+        return False
+    ss = _SUPERSAMPLE
+    S = np.array([[ss, 0.0, ss * (0.5 - u0) - 0.5], [0.0, ss, ss * (0.5 - v0) - 0.5],
+                  [0.0, 0.0, 1.0]])
+    size = ((u1 - u0) * ss, (v1 - v0) * ss)
+    hi = cv2.warpPerspective(texture, S @ H, size, flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_CONSTANT, borderValue=255)
+    mask = cv2.warpPerspective(np.full_like(texture, 255), S @ H, size,
+                               flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                               borderValue=0)
+    grey = cv2.resize(hi, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA).astype(float)
+    alpha = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA) / 255.0
+    if image.ndim == 3:
+        grey, alpha = grey[..., None], alpha[..., None]
+    roi = alpha * grey + (1.0 - alpha) * image[v0:v1, u0:u1].astype(float)
+    if image.dtype == np.uint8:
+        roi = np.clip(np.rint(roi), 0, 255)
+    image[v0:v1, u0:u1] = roi.astype(image.dtype)
+    return True
+
+
 def _T(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
     x, R = robot.camera_pose(np.asarray(q_rad, dtype=float))
     T = np.eye(4)
@@ -202,29 +242,6 @@ class MarkerImageRenderer:
         uv = ideal + (self._rng.normal(0.0, s, ideal.shape) if s > 0 else 0.0)
         H = cv2.getPerspectiveTransform(self._texture_corners.astype(np.float32),
                                         uv.astype(np.float32))
-        h_t, w_t = self._texture.shape
-        plate = np.array([[-0.5, -0.5, 1], [w_t - 0.5, -0.5, 1], [w_t - 0.5, h_t - 0.5, 1],
-                          [-0.5, h_t - 0.5, 1]]) @ H.T
-        plate = plate[:, :2] / plate[:, 2:]
-        rows, cols = image.shape[:2]
-        u0 = max(int(np.floor(plate[:, 0].min())) - 1, 0)
-        v0 = max(int(np.floor(plate[:, 1].min())) - 1, 0)
-        u1 = min(int(np.ceil(plate[:, 0].max())) + 2, cols)
-        v1 = min(int(np.ceil(plate[:, 1].max())) + 2, rows)
-        if u1 <= u0 or v1 <= v0:
+        if not warp_onto(image, self._texture, H):
             return None
-        ss = _SUPERSAMPLE
-        S = np.array([[ss, 0.0, ss * (0.5 - u0) - 0.5], [0.0, ss, ss * (0.5 - v0) - 0.5],
-                      [0.0, 0.0, 1.0]])
-        size = ((u1 - u0) * ss, (v1 - v0) * ss)
-        hi = cv2.warpPerspective(self._texture, S @ H, size, flags=cv2.INTER_LINEAR,
-                                 borderMode=cv2.BORDER_CONSTANT, borderValue=255)
-        mask = cv2.warpPerspective(np.full_like(self._texture, 255), S @ H, size,
-                                   flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                                   borderValue=0)
-        grey = cv2.resize(hi, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA).astype(float)
-        alpha = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA) / 255.0
-        roi = image[v0:v1, u0:u1].astype(float)
-        roi = alpha[..., None] * grey[..., None] + (1.0 - alpha[..., None]) * roi
-        image[v0:v1, u0:u1] = np.clip(np.rint(roi), 0, 255).astype(np.uint8)
         return uv

@@ -30,13 +30,12 @@ from typing import NamedTuple
 import numpy as np
 
 from stereotrack.calibration.marker import MarkerSpec
-from stereotrack.calibration.render import import_cv2
+from stereotrack.calibration.render import import_cv2, warp_onto
 from stereotrack.video.rig import CameraRig, EyeModel
 from stereotrack.vision.eye_projection import K_matrix
 
 __all__ = ["MarkerPairRenderer", "RenderedPair"]
 
-_SUPERSAMPLE = 4
 _CELL_PX = 40
 _QUIET_ZONE = 0.25
 _NEAR_M = 0.01
@@ -143,29 +142,6 @@ class MarkerPairRenderer:
             uv = uv + self._rng.normal(0.0, noise_px, uv.shape)
         tex, tex_corners = self._texture(marker_id)
         H = cv2.getPerspectiveTransform(tex_corners.astype(np.float32), uv.astype(np.float32))
-        n_t = tex.shape[0]
-        plate = np.array([[-0.5, -0.5, 1], [n_t - 0.5, -0.5, 1], [n_t - 0.5, n_t - 0.5, 1],
-                          [-0.5, n_t - 0.5, 1]]) @ H.T
-        if np.any(plate[:, 2] <= 0.0):
+        if not warp_onto(grey, tex, H):
             return None
-        plate = plate[:, :2] / plate[:, 2:]
-        rows, cols = grey.shape
-        u0 = max(int(np.floor(plate[:, 0].min())) - 1, 0)
-        v0 = max(int(np.floor(plate[:, 1].min())) - 1, 0)
-        u1 = min(int(np.ceil(plate[:, 0].max())) + 2, cols)
-        v1 = min(int(np.ceil(plate[:, 1].max())) + 2, rows)
-        if u1 <= u0 or v1 <= v0:
-            return None
-        ss = _SUPERSAMPLE
-        S = np.array([[ss, 0.0, ss * (0.5 - u0) - 0.5], [0.0, ss, ss * (0.5 - v0) - 0.5],
-                      [0.0, 0.0, 1.0]])
-        size = ((u1 - u0) * ss, (v1 - v0) * ss)
-        hi = cv2.warpPerspective(tex, S @ H, size, flags=cv2.INTER_LINEAR,
-                                 borderMode=cv2.BORDER_CONSTANT, borderValue=255)
-        mask = cv2.warpPerspective(np.full_like(tex, 255), S @ H, size, flags=cv2.INTER_LINEAR,
-                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        small = cv2.resize(hi, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
-        alpha = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA) / 255.0
-        roi = grey[v0:v1, u0:u1]
-        grey[v0:v1, u0:u1] = alpha * small + (1.0 - alpha) * roi
         return uv
