@@ -16,7 +16,8 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass
 
-from stereotrack.remote.codec import _clean, _known, _parse
+from stereotrack.json_figures import finite
+from stereotrack.remote.codec import _known, _parse
 
 __all__ = ["VideoAnswer", "VideoOffer", "VideoPresented", "decode_video", "encode_video"]
 
@@ -60,7 +61,7 @@ _CLASS_OF = {v: k for k, v in _KIND_OF.items()}
 
 def encode_video(message: VideoOffer | VideoAnswer | VideoPresented) -> bytes:
     kind = _KIND_OF[type(message)]
-    doc = {"schema": f"stereotrack.remote.{kind}/1", **_clean(asdict(message))}
+    doc = {"schema": f"stereotrack.remote.{kind}/1", **finite(asdict(message))}
     return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
 
 
