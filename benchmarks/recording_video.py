@@ -1,7 +1,7 @@
 """The video recording's cost: ``python benchmarks/recording_video.py [--size 640x480]
 [--fps 30] [--seconds 60]``.
 
-The stereo test pattern (:mod:`stereotrack.recording.test_pattern`: panning smooth noise, the
+The synthetic stereo pattern (:mod:`stereotrack.video.synthetic_source`: panning smooth noise, the
 pixel stamp) goes through :class:`~stereotrack.recording.video_recording.VideoRecording` at the
 recording quality into a :class:`~stereotrack.recording.writer.RecordingWriter` file, frame by
 frame on run time (no waiting on the clock: the figures are CPU, not real time). Prints the
@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from stereotrack.calibration.marker import CameraIntrinsics
-from stereotrack.recording.test_pattern import TestPattern
+from stereotrack.video.synthetic_source import SyntheticSource
 from stereotrack.recording.video_calibration import eyes_from_intrinsics
 from stereotrack.recording.video_recording import VideoRecording
 from stereotrack.recording.writer import RecorderOptions, RecordingWriter
@@ -33,7 +33,7 @@ def main() -> None:
     args = p.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
     n = int(args.seconds * args.fps)
-    pattern = TestPattern(size)
+    pattern = SyntheticSource(size, fps=args.fps, stamp_both=True)
     frames = [pattern.frame(k + 1, 1.0 + k / args.fps) for k in range(min(n, 300))]
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "video.mcap"

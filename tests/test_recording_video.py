@@ -15,7 +15,7 @@ import pytest
 
 from stereotrack.recording import read_recording
 from stereotrack.recording.cycle_record import CycleLayout
-from stereotrack.recording.test_pattern import TestPattern
+from stereotrack.video.synthetic_source import SyntheticSource
 from stereotrack.recording.video_calibration import eyes_from_intrinsics
 from stereotrack.recording.video_recording import VideoRecording
 from stereotrack.recording.writer import RecorderOptions, RecordingWriter, StreamSpec
@@ -71,13 +71,13 @@ def write_run(path, n_frames, fps=30.0, split_s=0.0, eyes=2):
     writer = RecordingWriter(path, (spec,), RecorderOptions(chunk_bytes=64 * 1024,
                                                             split_s=split_s), OFFSET_NS)
     video = VideoRecording(writer.video.receive, _eyes(eyes=eyes), fps, threaded=False)
-    pattern = TestPattern(SIZE, eyes)
+    pattern = SyntheticSource(SIZE, eyes, stamp_both=True)
     t_end = (n_frames + 2) / fps
     t = np.arange(0.0, t_end, 0.004)
     rows = np.full((t.size, L.width), np.nan)
     rows[:, L.T_S], rows[:, L.IPOC] = t, np.arange(t.size)
     rows[:, L.Q_MEASURED] = np.linspace(0.0, 0.5, t.size)[:, None] * np.ones(robot.n_joints)
-    frames = list(pattern.frames(0.01, fps, n_frames))
+    frames = [pattern.frame(k + 1, 0.01 + k / fps) for k in range(n_frames)]
     k = 0
     for a in range(0, t.size, 12):  # 48 ms of cycles per drain
         writer.take("follower", rows[a:a + 12])
@@ -187,16 +187,16 @@ def test_bad_frames_are_refused_and_counted_not_raised(tmp_path, caplog):
 
     writer = RecordingWriter(tmp_path / "bad.mcap", (), RecorderOptions(), OFFSET_NS)
     video = VideoRecording(writer.video.receive, _eyes(), 30.0, threaded=False)
-    good = TestPattern(SIZE).frame(1, 1.0)
+    good = SyntheticSource(SIZE).frame(1, 1.0)
     assert video.add(good)
-    assert not video.add(TestPattern((640, 480)).frame(2, 1.1))  # not the calibration's size
-    assert not video.add(TestPattern(SIZE, eyes=1).frame(3, 1.2))  # one eye of two
-    assert not video.add(TestPattern(SIZE).frame(4, 0.5))  # before the last frame
+    assert not video.add(SyntheticSource((640, 480)).frame(2, 1.1))  # not the calibration's size
+    assert not video.add(SyntheticSource(SIZE, eyes=1).frame(3, 1.2))  # one eye of two
+    assert not video.add(SyntheticSource(SIZE).frame(4, 0.5))  # before the last frame
     with pytest.raises(InvalidInputError):  # a source cannot make a frame without a time
         VideoFrame(5, math.nan, good.eyes)
     assert not video.add(SimpleNamespace(seq=5, t_capture_s=math.nan, eyes=good.eyes,
                                          size_px=SIZE))
-    assert video.add(TestPattern(SIZE).frame(6, 1.3))
+    assert video.add(SyntheticSource(SIZE).frame(6, 1.3))
     stats = video.close()
     writer.close()
     assert stats.frames == 2 and sum(stats.rejected.values()) == 4 and len(stats.rejected) == 4
@@ -216,8 +216,9 @@ def test_a_cell_records_the_video_through_the_writer_process_and_drops_are_count
         _, own = run_cell_in_process(rec, 400)
         t = [c.t_s for c, _, _ in own["follower"]]
         video = rec.add_video(_eyes(), 30.0, queue_frames=2)
-        pattern = TestPattern(SIZE)
-        frames = list(pattern.frames(t[0] + 0.01, 30.0, int((t[-1] - t[0]) * 30) - 1))
+        pattern = SyntheticSource(SIZE, stamp_both=True)
+        frames = [pattern.frame(k + 1, t[0] + 0.01 + k / 30.0)
+                  for k in range(int((t[-1] - t[0]) * 30) - 1)]
         offered = 0
         for f in frames:  # as fast as the loop can: the queue of 2 overflows
             offered += 1

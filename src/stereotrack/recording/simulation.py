@@ -6,7 +6,7 @@ the commanded speed, the controller's status and task error, the angle error aga
 target, the clearance where sampled; the last sample has no command), one ``/leader/cycle``
 (the leader's joints, when simulated) and one ``/target`` (true, and measured for k < K); the
 link transforms and the camera image at their rates; with ``video`` (``simulate --record-video``)
-the camera's video: the stereo test pattern (:mod:`stereotrack.recording.test_pattern`) at
+the camera's video: the stereo test pattern (:mod:`stereotrack.video.synthetic_source`) at
 ``video.fps`` of run time, each frame after the cycle of its capture time, through the same
 encoding and messages as a cell's camera (:mod:`stereotrack.recording.video_recording`). The
 configuration and the run's summary (:func:`stereotrack.sim.summarize`) go in as metadata, so
@@ -142,10 +142,10 @@ class _Camera:
 
 def _camera(writer: RecordingWriter, video: SimulatedVideo, t0_s: float) -> _Camera:
     from stereotrack.calibration.marker import CameraIntrinsics
-    from stereotrack.recording.test_pattern import TestPattern
+    from stereotrack.video.synthetic_source import SyntheticSource
     from stereotrack.recording.video_calibration import eyes_from_intrinsics
     from stereotrack.recording.video_recording import VideoRecording
 
     eyes = eyes_from_intrinsics(CameraIntrinsics(), video.size_px, video.eyes, video.baseline_m)
     recording = VideoRecording(writer.video.receive, eyes, video.fps, threaded=False)
-    return _Camera(recording, TestPattern(video.size_px, video.eyes), video.fps, t0_s, writer)
+    return _Camera(recording, SyntheticSource(video.size_px, video.eyes, video.fps, stamp_both=True), video.fps, t0_s, writer)

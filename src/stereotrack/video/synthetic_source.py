@@ -47,11 +47,12 @@ def _texture(h: int, w: int, seed: int) -> np.ndarray:
 
 class SyntheticSource:
     """Module docstring. Args: size_px: one eye's (width, height), even, width >= 128;
-    eyes: 1 or 2; fps: frames per second (1..240)."""
+    eyes: 1 or 2; fps: frames per second (1..240); stamp_both: the stamp in the right eye too
+    (a recording's check of each eye's video), not only in the left."""
 
     def __init__(self, size_px: tuple[int, int] = (640, 480), eyes: int = 2, fps: float = 30.0,
                  *, pan_px: int = 48, pan_period_s: float = 8.0, disparity_px: int = 16,
-                 seed: int = 0) -> None:
+                 seed: int = 0, stamp_both: bool = False) -> None:
         w, h = (int(v) for v in size_px)
         if not (128 <= w <= 8192 and 16 <= h <= 4320 and w % 2 == 0 and h % 2 == 0):
             raise InvalidInputError("size_px", "even, 128..8192 x 16..4320", f"{size_px}")
@@ -65,6 +66,7 @@ class SyntheticSource:
         self.pan_px = int(pan_px)
         self.pan_period_s = float(pan_period_s)
         self.disparity_px = int(disparity_px)
+        self.stamp_both = bool(stamp_both)
         self._tex = _texture(h + 2 * self.pan_px, w + 2 * self.pan_px + self.disparity_px, seed)
         self._t0 = time.perf_counter()
         self._k = 0
@@ -104,10 +106,14 @@ class SyntheticSource:
         missed = int((now - due) / period)
         self._k += 1 + missed
         self._seq += 1 + missed
-        return self._make(self._seq, self._k * period)
+        return self.frame(self._seq, time.perf_counter())
 
-    def _make(self, seq: int, t_s: float) -> VideoFrame:
+    def frame(self, seq: int, t_capture_s: float) -> VideoFrame:
+        """Frame ``seq`` (from 1) as if captured at ``t_capture_s``, without waiting: the
+        picture of ``seq / fps`` s into the motion, ``seq`` and ``t_capture_s`` in the left eye's
+        stamp (what :meth:`read` returns when it is due; a recording's stand-in camera)."""
         w, h = self.size_px
+        t_s = seq / self.fps
         a = 2.0 * math.pi * t_s / self.pan_period_s
         x = int(round(self.pan_px * (1.0 + math.cos(a)))) + self.disparity_px
         y = int(round(self.pan_px * (1.0 + math.sin(a))))
@@ -121,9 +127,9 @@ class SyntheticSource:
             right[:, max(0, bar - self.disparity_px):max(2, bar - self.disparity_px + w // 80)] \
                 = (250, 240, 200)
             eyes.append(right)
-        t_capture = time.perf_counter()
-        stamp(left, seq, t_capture)
-        return VideoFrame(seq, t_capture, tuple(eyes))
+        for eye in eyes if self.stamp_both else eyes[:1]:
+            stamp(eye, seq, t_capture_s)
+        return VideoFrame(seq, t_capture_s, tuple(eyes))
 
     def close(self) -> None:
         self._closed.set()
