@@ -19,10 +19,10 @@ import time
 from pathlib import Path
 
 from stereotrack.calibration.marker import CameraIntrinsics
-from stereotrack.video.synthetic_source import SyntheticSource
 from stereotrack.recording.video_calibration import eyes_from_intrinsics
 from stereotrack.recording.video_recording import VideoRecording
 from stereotrack.recording.writer import RecorderOptions, RecordingWriter
+from stereotrack.video.synthetic_source import SyntheticSource
 
 
 def main() -> None:

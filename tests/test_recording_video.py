@@ -15,11 +15,11 @@ import pytest
 
 from stereotrack.recording import read_recording
 from stereotrack.recording.cycle_record import CycleLayout
-from stereotrack.video.synthetic_source import SyntheticSource
 from stereotrack.recording.video_calibration import eyes_from_intrinsics
 from stereotrack.recording.video_recording import VideoRecording
 from stereotrack.recording.writer import RecorderOptions, RecordingWriter, StreamSpec
 from stereotrack.video import read_stamp
+from stereotrack.video.synthetic_source import SyntheticSource
 
 av = pytest.importorskip("av")
 pytest.importorskip("mcap")

@@ -142,10 +142,11 @@ class _Camera:
 
 def _camera(writer: RecordingWriter, video: SimulatedVideo, t0_s: float) -> _Camera:
     from stereotrack.calibration.marker import CameraIntrinsics
-    from stereotrack.video.synthetic_source import SyntheticSource
     from stereotrack.recording.video_calibration import eyes_from_intrinsics
     from stereotrack.recording.video_recording import VideoRecording
+    from stereotrack.video.synthetic_source import SyntheticSource
 
     eyes = eyes_from_intrinsics(CameraIntrinsics(), video.size_px, video.eyes, video.baseline_m)
     recording = VideoRecording(writer.video.receive, eyes, video.fps, threaded=False)
-    return _Camera(recording, SyntheticSource(video.size_px, video.eyes, video.fps, stamp_both=True), video.fps, t0_s, writer)
+    pattern = SyntheticSource(video.size_px, video.eyes, video.fps, stamp_both=True)
+    return _Camera(recording, pattern, video.fps, t0_s, writer)
