@@ -56,11 +56,10 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from enum import StrEnum
-from typing import NamedTuple
 
 import numpy as np
 
+from stereotrack.collision.avoidance_info import AvoidanceInfo, AvoidanceMode
 from stereotrack.collision.bounded_least_squares import solve_bounded_least_squares
 from stereotrack.collision.distances import CONTACT_M, CellDistances, PairDistance
 from stereotrack.collision.joint_range_weighting import JointRangeWeighting
@@ -84,34 +83,6 @@ from stereotrack.tasks.base import pointing_angle_rad
 __all__ = ["AvoidanceInfo", "AvoidanceMode", "SafePointingController"]
 
 log = logging.getLogger(__name__)
-
-
-class AvoidanceMode(StrEnum):
-    FREE = "free"
-    """Nothing within the influence distance: the wrapped controller's command."""
-    NULL_SPACE = "null_space"
-    """Repulsion and range weighting in the task's null space; the task is exact."""
-    AVOIDANCE_PRIMARY = "avoidance_primary"
-    """Priority switch: the distance bounds first, the pointing task in what is left."""
-    LEADER_UNKNOWN = "leader_unknown"
-    """No valid leader joints for too long (or ever): held still."""
-
-
-class AvoidanceInfo(NamedTuple):
-    """What the avoidance did in the last cycle."""
-
-    mode: AvoidanceMode
-    min_distance_m: float
-    """Smallest signed distance over all pairs (inf without pairs; nan when the leader is
-    unknown: mode LEADER_UNKNOWN)."""
-    closest_pair: tuple[str, str]
-    active_pairs: int
-    """Pairs within the influence distance used this cycle."""
-    enforced_bounds: int
-    """Damper bounds binding in the switched solve (0 unless the priority switched)."""
-    bound_violation_m_s: float
-    """Largest b - d_dot left after the solve (<= tolerance when all bounds are kept)."""
-    in_contact: bool
 
 
 class SafePointingController(ControllerWrapper):

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from stereotrack.collision.avoidance_info import AvoidanceMode
 from stereotrack.collision.bounded_least_squares import HARD_REGULARIZATION
 from stereotrack.collision.distances import CONTACT_M
 from stereotrack.collision.joint_range_weighting import MAX_WEIGHT
@@ -76,7 +77,6 @@ class CompiledSafeCycle:
     """The compiled twin of ``safe``'s cycle (see the module docstring)."""
 
     def __init__(self, safe: SafePointingController) -> None:
-        from stereotrack.collision.safe_controller import AvoidanceMode
 
         self._modes = {MODE_FREE: AvoidanceMode.FREE, MODE_NULL_SPACE: AvoidanceMode.NULL_SPACE}
         self._primary = AvoidanceMode.AVOIDANCE_PRIMARY
