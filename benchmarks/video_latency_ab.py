@@ -1,6 +1,7 @@
 """The server's reply latency without (A) and with (B) the cell's live video running on the same
 PC, alternating in one sitting: ``python benchmarks/video_latency_ab.py --runs 8 --duration-s 20
-[--video simulated] [--video-size 640x480] -- [rsi demo options, e.g. --rt-priority 50]``.
+[--video simulated] [--video-size 640x480] -- [rsi demo options, e.g. --rt-priority 50 --cpu 0]``
+(with ``--cpu N`` the video keeps off the server's CPU, as ``cell run --remote --video`` does).
 
 Each run is ``stereotrack rsi demo --duration-s S --stats-json .. --reply-samples ..`` as a user
 types it, in the order ABBA BAAB ... (the recording benchmark's,
@@ -24,7 +25,8 @@ from pathlib import Path
 from recording_latency_ab import _ORDER, run_one, summarize
 
 
-def _video_load(source: str, size_px: tuple[int, int], ready, stop) -> None:  # noqa: ANN001
+def _video_load(source: str, size_px: tuple[int, int], server_cpu: int | None,  # noqa: ANN001
+                ready, stop) -> None:
     """The cell's video process and one viewer at nice 19 (module docstring)."""
     import time
 
@@ -33,7 +35,8 @@ def _video_load(source: str, size_px: tuple[int, int], ready, stop) -> None:  # 
     from stereotrack.video.video_spec import VideoSpec
 
     os.nice(19)  # this process: the viewer (the video process keeps its own nice)
-    with VideoSenderProcess(VideoSpec(source, size_px, eyes=2, loopback=True)) as video:
+    with VideoSenderProcess(VideoSpec(source, size_px, eyes=2, loopback=True,
+                                      server_cpu=server_cpu)) as video:
         viewer = RtcViewer(lambda sdp, kind: video.answer("bench", sdp, kind).result(60),
                            eyes=2).start()
         try:
@@ -61,6 +64,9 @@ def main() -> None:
     ap.add_argument("extra", nargs="*", help="further options of rsi demo (after --)")
     args = ap.parse_args()
     w, h = (int(v) for v in args.video_size.lower().split("x"))
+    # the server pinned (rsi demo --cpu N): the video keeps off its CPU, as cell run's does
+    server_cpu = (int(args.extra[args.extra.index("--cpu") + 1]) if "--cpu" in args.extra
+                  else None)
     order = (_ORDER * (args.runs // 4 + 1))[:2 * args.runs]
     ctx = mp.get_context("spawn")
     with tempfile.TemporaryDirectory() as tmp:
@@ -74,7 +80,8 @@ def main() -> None:
             proc = None
             if kind == "B":
                 ready, stop = ctx.Event(), ctx.Event()
-                proc = ctx.Process(target=_video_load, args=(args.video, (w, h), ready, stop))
+                proc = ctx.Process(target=_video_load, args=(args.video, (w, h), server_cpu, ready,
+                                                                  stop))
                 proc.start()
                 if not ready.wait(180):
                     sys.exit("the video did not start")

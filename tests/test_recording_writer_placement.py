@@ -95,7 +95,7 @@ def test_unavailable_settings_warn_and_leave_the_writer_as_it_was(monkeypatch, c
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3})
     monkeypatch.setattr(os, "sched_setaffinity", lambda pid, c: calls.append(("pin", c)))
     monkeypatch.delattr(os, "SCHED_IDLE", raising=False)
-    with caplog.at_level(logging.WARNING, "stereotrack.recording.writer_placement"):
+    with caplog.at_level(logging.WARNING):
         p = WriterPlacement(10, True, 3)
         p.apply()
     assert calls == [("nice", 10)]
@@ -111,10 +111,10 @@ def test_unavailable_settings_warn_and_leave_the_writer_as_it_was(monkeypatch, c
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2})
     monkeypatch.setattr(os, "sched_setaffinity", refuse)
     caplog.clear()
-    with caplog.at_level(logging.WARNING, "stereotrack.recording.writer_placement"):
+    with caplog.at_level(logging.WARNING):
         q = WriterPlacement(10, False, 1)
         q.apply()
-    assert q.cpus is None and "could not pin the writer to CPUs [0, 2]" in caplog.text
+    assert q.cpus is None and "writer: could not pin it to CPUs [0, 2]" in caplog.text
 
 
 def test_the_monitored_leaders_row_and_a_bad_record():

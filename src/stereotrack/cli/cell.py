@@ -205,7 +205,8 @@ def _run(args: argparse.Namespace) -> int:
 
             # the cell file's camera (size, eyes, rate); on one machine, loopback candidates
             video = VideoSpec(args.video, None, loopback=any(
-                h in endpoint for h in ("127.0.0.1", "localhost", "[::1]")))
+                h in endpoint for h in ("127.0.0.1", "localhost", "[::1]")),
+                server_cpu=realtime.cpu)
         security = cell_link_security(args, cell)
         if args.simulated:  # refused in _check_run_input when recording
             out = run_remote_cell(cell, endpoint, simulated=True, duration_s=args.duration_s,

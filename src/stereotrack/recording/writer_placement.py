@@ -55,23 +55,9 @@ class WriterPlacement:
             self._set_idle(True)
 
     def _pin(self) -> None:
-        if self.server_cpu is None:
-            return
-        if not hasattr(os, "sched_setaffinity"):
-            log.warning("recorder: CPU affinity is not available on this platform: the writer "
-                        "may share the server's CPU %d", self.server_cpu)
-            return
-        others = sorted(os.sched_getaffinity(0) - {self.server_cpu})
-        if not others:
-            log.warning("recorder: no CPU besides the server's CPU %d: the writer shares it",
-                        self.server_cpu)
-            return
-        try:
-            os.sched_setaffinity(0, others)
-        except OSError as exc:
-            log.warning("recorder: could not pin the writer to CPUs %s: %s", others, exc)
-            return
-        self.cpus = tuple(others)
+        from stereotrack.rsi.timing.realtime import keep_off_cpu
+
+        self.cpus = keep_off_cpu(self.server_cpu, "recorder's writer")
 
     def _set_idle(self, idle: bool) -> bool:
         if not hasattr(os, "SCHED_IDLE"):

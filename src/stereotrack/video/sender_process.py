@@ -18,7 +18,8 @@ this process before the recorder (its last packet, ``end``, goes before ``closed
 
 The child runs at the spec's ``nice`` (default ``VIDEO_NICE``, 5; never higher in priority
 than its parent): the control loop and the link come before the picture when the CPU is
-short.
+short; with the server pinned to a CPU (``spec.server_cpu``, ``--cpu N``) the child and the
+processes it starts run on the other CPUs.
 
 ``open_source(joints=...)``: both robots' joints ``(q_follower_rad, q_leader_rad)`` (the
 simulated camera draws from them) are read in the cell process at the source's rate and sent
@@ -55,6 +56,9 @@ def child_main(fd: int) -> None:
     nice = getattr(spec, "nice", VIDEO_NICE)
     with contextlib.suppress(OSError, AttributeError):  # before any thread: all inherit it
         os.setpriority(os.PRIO_PROCESS, 0, max(nice, os.getpriority(os.PRIO_PROCESS, 0)))
+    from stereotrack.rsi.timing.realtime import keep_off_cpu
+
+    keep_off_cpu(getattr(spec, "server_cpu", None), "video")
     _child(conn, spec, cell, with_joints)
 
 
@@ -185,6 +189,11 @@ class VideoSenderProcess:
             self.close()
             raise StereotrackError(f"the video did not start: {self._failed or 'no answer'}")
         return self
+
+    @property
+    def pid(self) -> int | None:
+        """The video process's id (None before :meth:`start`)."""
+        return None if self._proc is None else self._proc.pid
 
     def _send(self, msg: tuple) -> None:
         with self._lock:

@@ -16,7 +16,8 @@ class VideoSpec:
     pipeline, ``module:factory``: :func:`stereotrack.video.open_source.open_source`), one
     eye's size, the eyes, the rate; the encoder's start and highest bitrate; ``loopback``:
     127.0.0.1 among the ICE candidates (a demo on one machine); ``nice``: the video
-    process's (:mod:`stereotrack.video.sender_process`)."""
+    process's (:mod:`stereotrack.video.sender_process`); ``server_cpu``: the CPU the RSI server
+    is pinned to (``--cpu N``), which the video process and its eyes' processes keep off."""
 
     source: str = "synthetic"
     size_px: tuple[int, int] | None = (640, 480)
@@ -28,6 +29,7 @@ class VideoSpec:
     max_bps: float = 6e6
     loopback: bool = False
     nice: int = 5
+    server_cpu: int | None = None
 
 
 def open_in_process(spec: VideoSpec, cell: Any = None, joints: Any = None) -> Any:

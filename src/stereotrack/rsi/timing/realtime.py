@@ -16,7 +16,8 @@ costs power (on a virtual machine: the host's CPU time), not CPU time for other 
 request is system-wide and ends when the file is closed (also when the process dies).
 
 ``cpu_affinity(n)`` keeps the calling thread on CPU n for the block (as on a core set aside for it):
-the kernel then places other work on the other CPUs.
+the kernel then places other work on the other CPUs. ``keep_off_cpu(n, who)`` pins a helper
+process (the recorder's writer, the video) to every CPU but n, for good.
 
 Where a setting is not available (not Linux, not permitted) it logs a warning and the block
 runs as before.
@@ -36,7 +37,7 @@ from stereotrack.errors import InvalidInputError
 
 __all__ = ["CPU_LATENCY_DEVICE", "MAX_CPU_LATENCY_US", "RealtimeSettings", "check_cpu",
            "check_cpu_latency", "check_rt_priority", "cpu_affinity", "cpu_latency_request",
-           "realtime_priority"]
+           "keep_off_cpu", "realtime_priority"]
 
 log = logging.getLogger(__name__)
 
@@ -146,6 +147,29 @@ def cpu_affinity(cpu: int | None) -> Iterator[bool]:
         yield True
     finally:
         os.sched_setaffinity(0, previous)
+
+
+def keep_off_cpu(cpu: int | None, who: str) -> tuple[int, ...] | None:
+    """Pin the calling process (its threads and the children it starts later) to every CPU it
+    may use but ``cpu``, the server's (None: unchanged). Returns the CPUs it is pinned to, or
+    None where it is not (not pinned asked for, not available, no other CPU: a warning naming
+    ``who``)."""
+    if cpu is None:
+        return None
+    if not hasattr(os, "sched_setaffinity"):
+        log.warning("%s: CPU affinity is not available on this platform: it may share the "
+                    "server's CPU %d", who, cpu)
+        return None
+    others = sorted(os.sched_getaffinity(0) - {cpu})
+    if not others:
+        log.warning("%s: no CPU besides the server's CPU %d: it shares it", who, cpu)
+        return None
+    try:
+        os.sched_setaffinity(0, others)
+    except OSError as exc:
+        log.warning("%s: could not pin it to CPUs %s: %s", who, others, exc)
+        return None
+    return tuple(others)
 
 
 @dataclass(frozen=True)
