@@ -20,9 +20,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/stereotrack demo --out out
 
+# two workers (pytest-xdist), each test file on one of them: the suite in about half the time
+# on two cores; a file's tests share its fixtures. `pytest tests/FILE.py` runs one file alone.
 test: $(STAMP)
 	$(PY) -m ruff check src tests
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests

@@ -213,17 +213,14 @@ def local_run(cell: Any, duration_s: float, seed: int) -> dict[str, float]:
     return {"max": fig.pointing_max_deg, "rms": fig.pointing_rms_deg}
 
 
-def _inject(session: Any, station: Any, n: int) -> None:
+def _inject(station: Any, n: int) -> None:
     """n malformed (not JSON) and n foreign (another cell's) set-points on the cell's key."""
     from stereotrack.remote.codec import SetPoint, encode
 
-    if n <= 0:
-        return
-    raw = session.declare_publisher(station.keys.setpoint)
-    for k in range(n):
-        raw.put(b"\x00 not a set-point")
-        raw.put(encode(SetPoint("another-cell", 10**6 + k, station.now(), (0.5, 0.0, 0.0), True)))
-    raw.undeclare()
+    for k in range(max(0, n)):
+        station.put_raw(b"\x00 not a set-point")
+        station.put_raw(encode(SetPoint("another-cell", 10**6 + k, station.now(),
+                                        (0.5, 0.0, 0.0), True)))
 
 
 def run_demo(cell: Any, options: DemoOptions, on_page: Any = None) -> DemoReport:
@@ -329,7 +326,7 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                     station.t_start_s = station.now()
                     station.command = command
                     seq0 = station._seq
-                    _inject(session, station, options.bad_messages)
+                    _inject(station, options.bad_messages)
                     interrupted = threading.Event()
                     reported: list[Any] = []
                     with on_stop(interrupted.set):  # Ctrl-C: the cell brakes, no figures

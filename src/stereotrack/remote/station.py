@@ -157,6 +157,12 @@ class Station:
         return StationView(self.estimator.transit_min_s, fps, min(1.0, loss),
                            float(np.median(ages)) if ages else None)
 
+    def put_raw(self, payload: bytes) -> None:
+        """Bytes on the set-point key through the station's own publisher, which the cell's
+        subscriber has matched (a test's malformed and foreign set-points: a publisher declared
+        just before may not be matched yet, and Zenoh sends its messages nowhere)."""
+        self._pub.put(payload)
+
     def send(self, v_world_m_s: Any, enabled: bool) -> int:
         """One set-point now; returns its sequence number."""
         self._seq += 1
