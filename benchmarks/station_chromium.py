@@ -28,6 +28,24 @@ import numpy as np
 from stereotrack.view.browser import HeadlessChromium
 
 STATS = "JSON.stringify(window.stationPicture && window.stationPicture.state.stats)"
+DRAW_MS = "JSON.stringify(window.stationPicture && window.stationPicture.state.lastDrawMs)"
+
+
+def _chromium_cpu_s() -> float:
+    """CPU seconds (user + system) of every process whose name starts with "chrom"."""
+    total = 0.0
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+        except OSError:
+            continue
+        name = stat[stat.index("(") + 1:stat.rindex(")")]
+        if name.startswith("chrom"):
+            fields = stat[stat.rindex(")") + 2:].split()
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return total
 MODES = ("sbs", "anaglyph", "left", "right")
 
 
@@ -59,12 +77,15 @@ def main() -> int:
         browser.open(url)
         browser.wait_for("window.stationPicture && window.stationPicture.state.stats && "
                          "window.stationPicture.state.stats.fps > 0", 90)
-        t0 = time.monotonic()
+        t0, cpu0 = time.monotonic(), _chromium_cpu_s()
+        draw_ms: list[float] = []
         while time.monotonic() - t0 < args.seconds:
             time.sleep(1.0)
             s = json.loads(browser.evaluate(STATS) or "null")
             if s:
                 samples.append((time.monotonic() - t0, s))
+            draw_ms.extend(json.loads(browser.evaluate(DRAW_MS) or "[]")[-30:])
+        chromium_share = (_chromium_cpu_s() - cpu0) / (time.monotonic() - t0)
         if args.shots is not None:
             args.shots.mkdir(parents=True, exist_ok=True)
             import imageio.v3 as iio
@@ -87,6 +108,9 @@ def main() -> int:
           f"{np.median(lat) if lat else float('nan'):.0f} ms, p99 median "
           f"{np.median(p99) if p99 else float('nan'):.0f} ms; size "
           f"{after[-1].get('size_px') if after else None}")
+    print(f"page draw per frame (canvas): median {np.median(draw_ms) if draw_ms else np.nan:.2f}"
+          f" ms, p99 {np.percentile(draw_ms, 99) if draw_ms else np.nan:.2f} ms; Chromium's "
+          f"processes used {chromium_share:.2f} of a core")
     try:
         video = json.loads(out).get("video")
         keys = ("fps", "latency_ms", "frames", "lost_frames", "bitrate_mbit_s", "size_px")
