@@ -214,13 +214,15 @@ def local_run(cell: Any, duration_s: float, seed: int) -> dict[str, float]:
 
 
 def _inject(station: Any, n: int) -> None:
-    """n malformed (not JSON) and n foreign (another cell's) set-points on the cell's key."""
+    """n malformed (not JSON) and n foreign (another cell's) set-points on the cell's key, a
+    pair every 50 ms (a burst in one datagram is lost or reordered as one)."""
     from stereotrack.remote.codec import SetPoint, encode
 
     for k in range(max(0, n)):
         station.put_raw(b"\x00 not a set-point")
         station.put_raw(encode(SetPoint("another-cell", 10**6 + k, station.now(),
                                         (0.5, 0.0, 0.0), True)))
+        time.sleep(0.05)
 
 
 def run_demo(cell: Any, options: DemoOptions, on_page: Any = None) -> DemoReport:
