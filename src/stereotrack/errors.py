@@ -11,10 +11,13 @@ __all__ = [
     "Interrupted",
     "InvalidInputError",
     "JointLimitError",
+    "PlacementRegionError",
+    "SchedulerUnreachableError",
     "StereotrackError",
     "TargetAtCameraError",
     "TaskUndefinedError",
     "UnknownNameError",
+    "WorkspaceUnreachableError",
 ]
 
 
@@ -124,3 +127,52 @@ class TaskUndefinedError(StereotrackError, ValueError):
         super().__init__(f"task {task!r} is undefined here: {reason}")
         self.task = task
         self.reason = reason
+
+
+class PlacementRegionError(StereotrackError, ValueError):
+    """Every candidate placement of a layout study stands in a wall or a fixed object.
+
+    Attributes:
+        region: the region searched, in words.
+        objects: the objects that blocked the candidates, by name (most often first).
+    """
+
+    def __init__(self, region: str, objects: list[str]) -> None:
+        super().__init__(f"placement region: expected room for the follower's base, got every "
+                         f"candidate in {region} inside a wall or fixed object "
+                         f"({', '.join(objects)})")
+        self.region = region
+        self.objects = list(objects)
+
+
+class WorkspaceUnreachableError(StereotrackError, ValueError):
+    """The leader cannot bring its tool to points of the workspace box.
+
+    Attributes:
+        points_m: the points it could not reach (world, m).
+        misses_m: how far its tool stayed from each of them (m).
+    """
+
+    def __init__(self, points_m: list[tuple[float, float, float]], misses_m: list[float]) -> None:
+        worst = max(range(len(misses_m)), key=misses_m.__getitem__)
+        p = ", ".join(f"{v:.3f}" for v in points_m[worst])
+        super().__init__(f"leader workspace: expected the box within the leader's "
+                         f"reach, got {len(points_m)} point(s) out of it (the worst "
+                         f"({p}) m, missed by {misses_m[worst]:.3f} m)")
+        self.points_m = list(points_m)
+        self.misses_m = list(misses_m)
+
+
+class SchedulerUnreachableError(StereotrackError, ConnectionError):
+    """No Dask scheduler answered at the address given.
+
+    Attributes:
+        address: the address tried.
+        timeout_s: how long it was tried.
+    """
+
+    def __init__(self, address: str, timeout_s: float, reason: str) -> None:
+        super().__init__(f"scheduler: expected a Dask scheduler at {address}, got no answer "
+                         f"within {timeout_s:g} s ({reason})")
+        self.address = address
+        self.timeout_s = timeout_s

@@ -40,6 +40,7 @@ COMMANDS: tuple[str, ...] = (
     "robot-urdf",
     "soak",
     "surface",
+    "study",
 )
 """Command modules, in the order ``--help`` lists them."""
 
@@ -106,7 +107,8 @@ def _run(argv: Sequence[str] | None) -> int:
     install(logging.INFO if args.verbose else logging.WARNING)  # repeated warnings collapsed
 
     command = " ".join(filter(None, (args.command, getattr(args, "rsi_command", None),
-                                    getattr(args, "surface_command", None))))
+                                    getattr(args, "surface_command", None),
+                                    getattr(args, "study_command", None))))
     try:
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe raises here, inside the handler, not at exit

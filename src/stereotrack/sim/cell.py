@@ -9,6 +9,7 @@ the paper's Fig. 3.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,9 @@ def gantry_pose(position_m: tuple[float, float, float]) -> np.ndarray:
 class Cell:
     follower: Robot
     leader: Robot
+    collision: Any = None
+    """The cell's static objects (:class:`stereotrack.collision.cell_file.CellDescription`);
+    None: the collision cell shipped with the package (the paper's lab)."""
 
 
 def paper_cell(

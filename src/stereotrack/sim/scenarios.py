@@ -151,11 +151,16 @@ def scenario_defaults(name: str) -> ScenarioDefaults:
 
 
 def leader_motion(
-    name: str, r0_world_m: np.ndarray, seed: int, leader_speed_m_s: float
+    name: str, r0_world_m: np.ndarray, seed: int, leader_speed_m_s: float,
+    box_half_m: tuple[float, float, float] | None = None,
 ) -> LeaderMotion:
-    """The leader's reference motion of a scenario, about its start point r0."""
+    """The leader's reference motion of a scenario, about its start point r0 (tracking: kept
+    in the box r0 +- ``box_half_m``, None: OperatorMotion's default box)."""
     if name == "tracking":
-        return OperatorMotion(r0_world_m, seed=seed, max_speed_m_s=leader_speed_m_s)
+        if box_half_m is None:
+            return OperatorMotion(r0_world_m, seed=seed, max_speed_m_s=leader_speed_m_s)
+        return OperatorMotion(r0_world_m, seed=seed, max_speed_m_s=leader_speed_m_s,
+                              box_half_m=tuple(box_half_m))
     if name == "crossing":
         return SweepMotion(crossing_waypoints(r0_world_m), peak_speed_m_s=leader_speed_m_s)
     return StaticMotion(r0_world_m)

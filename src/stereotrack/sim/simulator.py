@@ -112,6 +112,11 @@ class SimConfig:
     world up is image up), for runs a person watches; 0 leaves the roll free (the paper)."""
     avoid: bool = False
     """Collision avoidance (stereotrack.collision.SafePointingController) on the follower."""
+    leader_q0_deg: tuple[float, ...] | None = None
+    """The leader's start joints (None: LEADER_HOME_DEG, KUKA's start pose)."""
+    leader_box_half_m: tuple[float, float, float] | None = None
+    """Tracking: the operator motion's box about the leader's start point (None: the motion's
+    default, +- (0.3, 0.5, 0.3) m)."""
 
     def __post_init__(self) -> None:
         scenario_defaults(self.scenario)
@@ -295,10 +300,11 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     measurement = MeasurementModel(config.delay_s, config.noise_m, config.seed)
     if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
-        q_home = np.radians(LEADER_HOME_DEG)
+        q_home = np.radians(LEADER_HOME_DEG if config.leader_q0_deg is None
+                            else np.asarray(config.leader_q0_deg, dtype=float))
         r0 = leader.camera_pose(q_home)[0]
-        r, r_dot = leader_motion(config.scenario, r0, config.seed,
-                                 config.leader_speed_m_s).sample(t)
+        r, r_dot = leader_motion(config.scenario, r0, config.seed, config.leader_speed_m_s,
+                                 config.leader_box_half_m).sample(t)
         ahead = LeaderAhead(worker, leader_loop(leader, q_home, t, r, r_dot), t,
                             measurement if defaults.target_m is None else None)
         p_true, v_true, q_leader = ahead.p_world_m, ahead.v_world_m_s, ahead.q_rad
@@ -333,7 +339,7 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
             ahead.ready(1)
         q0 = align(controller, q0, p_true[0])
     try:  # capsules exist for the KR 16-2's links; another arm has no clearance without avoid
-        collision = cell_collision_model(follower, cell.leader)
+        collision = cell_collision_model(follower, cell.leader, cell.collision)
     except UnknownNameError:
         if config.avoid:
             raise

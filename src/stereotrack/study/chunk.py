@@ -1,0 +1,130 @@
+"""One task of a layout study: a chunk of placements, each judged on every path.
+
+:func:`compute_chunk` runs in a worker process. For each placement of the chunk: refused if
+its base stands in a wall or a fixed object (:func:`~stereotrack.study.placements.blocked_by`:
+score 0, no runs); else the follower placed (:class:`~stereotrack.study.placement_run.
+PlacedFollower`), its start (aligned on the leader's start point), the static workspace points
+(:meth:`~stereotrack.study.placement_run.PlacedFollower.pointable`), each path's run and its
+figures (:mod:`stereotrack.study.figures`), Proposition 1's view points inside the workspace.
+It returns the chunk's two tables (one row per placement and path, one per placement) and its
+counts; the caller writes them (:mod:`stereotrack.study.chunk_files`).
+
+``cycles`` counts the follower's control cycles: K per path and ``steps`` per static point.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.errors import StereotrackError
+from stereotrack.study.context import StudyContext, worker_state
+from stereotrack.study.figures import (
+    POINT_S,
+    PlacementFigures,
+    judged_deg,
+    placement_figures,
+    run_figures,
+)
+from stereotrack.study.placement_run import PlacedFollower
+from stereotrack.study.placements import Placement, blocked_by
+from stereotrack.study.run_config import run_config
+from stereotrack.study.settings import SETTLE_S, content_key
+from stereotrack.study.singular_points import count_inside
+
+__all__ = ["ChunkResult", "chunk_key", "compute_chunk"]
+
+
+class ChunkResult(NamedTuple):
+    key: str
+    runs: dict[str, list]
+    """Columns of the per-(placement, path) table."""
+    placements: dict[str, list]
+    """Columns of the per-placement table."""
+    cycles: int
+    compute_s: float
+
+
+def chunk_key(context: StudyContext, placements: list[Placement]) -> str:
+    """The chunk's content key: the study's key and its placements."""
+    return content_key(context.key, [tuple(p) for p in placements])
+
+
+def _blank() -> PlacementFigures:
+    nan = float("nan")
+    return PlacementFigures(0.0, 0.0, nan, nan, nan, nan, 0, nan, 0, 0.0)
+
+
+def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkResult:
+    """The chunk's tables (module docstring)."""
+    import numba
+
+    numba.set_num_threads(1)  # one core per worker: the static points' batch runs serially
+    started = time.perf_counter()
+    state = worker_state(context)
+    cf, s = state.cell_file, context.settings
+    floor = cf.collision.floor_z_m or 0.0
+    lo = np.asarray(cf.operator.workspace_min_m)
+    hi = np.asarray(cf.operator.workspace_max_m)
+    configs = [run_config(s, cf, seed, cf.follower.start_deg, context.leader_q0_deg)
+               for seed in context.path_seeds]
+    runs: dict[str, list] = {k: [] for k in ("placement", "path", "path_seed", "max_deg",
+                                             "p95_deg", "rms_deg", "in_view_share",
+                                             "min_clearance_m", "speed_limit_share", "trap_s")}
+    rows: dict[str, list] = {k: [] for k in ("placement", *Placement._fields[1:], "blocked",
+                                             "start_deg", *PlacementFigures._fields, "cycles")}
+    cycles_total = 0
+    for placement in placements:
+        T = placement.T_world_base(floor)
+        blocked = blocked_by(placement, cf.collision)
+        figures, start, cycles = _blank(), [float("nan")] * state.follower.n_joints, 0
+        if blocked is None:
+            try:
+                figures, start, cycles = _judge(state, context, configs, placement.index, T,
+                                                runs, lo, hi)
+            except StereotrackError as exc:  # a start the follower cannot take, say
+                blocked = f"error: {exc}"
+        rows["placement"].append(placement.index)
+        for name in Placement._fields[1:]:
+            rows[name].append(getattr(placement, name))
+        rows["blocked"].append(blocked or "")
+        rows["start_deg"].append(list(start))
+        for name, value in figures._asdict().items():
+            rows[name].append(value)
+        rows["cycles"].append(cycles)
+        cycles_total += cycles
+    return ChunkResult(chunk_key(context, placements), runs, rows, cycles_total,
+                       time.perf_counter() - started)
+
+
+def _judge(state, context: StudyContext, configs: list, index: int, T: np.ndarray,  # noqa: ANN001
+           runs: dict[str, list], lo: np.ndarray, hi: np.ndarray
+           ) -> tuple[PlacementFigures, tuple[float, ...], int]:
+    cf = state.cell_file
+    first = state.path(configs[0])
+    placed = PlacedFollower(state.follower, state.leader, cf.collision, T, configs[0])
+    start = placed.start_deg(cf.follower.start_deg, first.p_world_m[0])
+    robot = placed.robot
+    v_max = robot.speed_limit_rad_s * configs[0].speed_limit_fraction
+    figures, judged, cycles = [], [], 0
+    for j, config0 in enumerate(configs):
+        config = replace(config0, q0_deg=start)
+        path = state.path(config)
+        run = placed.run(config, path)
+        deg = judged_deg(path.t_s, run.angle_error_rad, SETTLE_S)
+        f = run_figures(path.t_s, deg, run.q_rad, run.q_dot_rad_s, run.clearance_m, v_max,
+                        robot.lower_rad, robot.upper_rad)
+        figures.append(f)
+        judged.append(deg)
+        cycles += path.t_s.size - 1
+        for name, value in (("placement", index), ("path", j), ("path_seed", config.seed),
+                            *f._asdict().items()):
+            runs[name].append(value)
+    steps = max(int(round(POINT_S / configs[0].period_s)), 1)
+    errors = placed.pointable(start, context.points_world_m, steps)
+    cycles += steps * context.points_world_m.shape[0]
+    singular = count_inside(context.singular_base_m, T, lo, hi)
+    return placement_figures(figures, judged, errors, singular), start, cycles

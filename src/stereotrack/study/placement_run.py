@@ -1,0 +1,116 @@
+"""One placement of the follower, judged on the leader's paths: ``simulate``'s stage 4 (the
+follower's closed loop with collision avoidance, compiled) for each path, built once per
+placement.
+
+For a placement (base pose T_world_base) :class:`PlacedFollower` builds what ``simulate``
+builds per run and does not depend on the path: the placed robot, the collision model of the
+cell (both robots' capsules, the cell's objects), the controller (eq 8 with the null-space
+goals: joint centring, the stand-off band, the level roll lock) and its compiled safe cycle
+(:class:`~stereotrack.collision.SafePointingController`). Each path then runs as ``simulate``
+runs it: the start aligned on the path's first target (:func:`~stereotrack.sim.align`), then
+:func:`~stereotrack.fast.sim_loop.run_safe_follower_fast` (the same kernel), the clearance of
+the last sample from one more distance query. The safe cycle's state (its carried distance
+bounds, the controller's scratch) is set back to a fresh controller's before each path, so a
+path's numbers do not depend on the paths before it (tested against ``simulate``).
+
+The start (:func:`start_deg`): the cell file's ``follower.start_deg`` with A1 turned (on a 5 deg
+grid over its range) to look nearest to the workspace's centre, then aligned on it.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.collision import SafePointingController, cell_collision_model
+from stereotrack.fast.batch import run_batch
+from stereotrack.fast.controller import FastPointingController
+from stereotrack.fast.sim_loop import run_safe_follower_fast
+from stereotrack.robot import Robot
+from stereotrack.sim import SimConfig, align, make_controller
+from stereotrack.sim.simulator import clearance_function
+from stereotrack.study.leader_paths import LeaderPath
+
+__all__ = ["A1_GRID_DEG", "PathRun", "PlacedFollower"]
+
+A1_GRID_DEG = 5.0
+
+
+class PathRun(NamedTuple):
+    """The follower's arrays on one path (K + 1 samples, K cycles)."""
+
+    angle_error_rad: np.ndarray
+    """(K+1,) theta_k against the true target."""
+    q_rad: np.ndarray
+    """(K+1, n)."""
+    q_dot_rad_s: np.ndarray
+    """(K, n) commanded (after the speed clip)."""
+    clearance_m: np.ndarray
+    """(K+1,) smallest follower-to-leader-or-cell distance."""
+    status: np.ndarray
+    """(K,) controller status codes."""
+
+
+class PlacedFollower:
+    """The follower at one placement (module docstring). ``config``: any run's SimConfig of the
+    study (the controller's settings are the same for every path)."""
+
+    def __init__(self, robot: Robot, leader: Robot, collision_cell, T_world_base: np.ndarray,  # noqa: ANN001
+                 config: SimConfig) -> None:
+        self.robot = robot.placed(T_world_base)
+        self.leader = leader
+        self.collision = cell_collision_model(self.robot, leader, collision_cell)
+        self.controller = make_controller(self.robot, config)
+        self._safe = SafePointingController(self.controller, self.collision)
+        fast = self._safe._compile()
+        if fast is None:
+            from stereotrack.errors import InvalidInputError
+
+            raise InvalidInputError("follower", "settings the compiled safe cycle covers",
+                                    "a robot or an objective it does not")
+        self._fresh = (fast.W.copy(), fast.pointing.work.copy())
+        self._fast = fast
+
+    def start_deg(self, start_deg: tuple[float, ...], p_world_m: np.ndarray) -> tuple[float, ...]:
+        """The placement's start joints (module docstring), deg."""
+        q = np.radians(np.asarray(start_deg, dtype=float))
+        lo, hi = self.robot.lower_rad[0], self.robot.upper_rad[0]
+        best, best_cos = q[0], -np.inf
+        for a1 in np.arange(lo, hi + 1e-12, np.radians(A1_GRID_DEG)):
+            q[0] = a1
+            x, R = self.robot.camera_pose(q)
+            z = p_world_m - x
+            c = float(R[:, 2] @ z) / max(float(np.linalg.norm(z)), 1e-12)
+            if c > best_cos:
+                best, best_cos = a1, c
+        q[0] = best
+        return tuple(np.degrees(align(self.controller, q, p_world_m)).tolist())
+
+    def run(self, config: SimConfig, path: LeaderPath) -> PathRun:
+        """The follower on ``path`` from ``config.q0_deg`` (module docstring)."""
+        W0, work0 = self._fresh
+        self._fast.W[:] = W0
+        self._fast.pointing.work[:] = work0
+        K = path.t_s.size - 1
+        q0 = self.robot.check_joints(np.radians(np.asarray(config.q0_deg, dtype=float)), "q0_deg")
+        q0 = align(self.controller, q0, path.p_world_m[0])
+        v = path.p_dot_control_world_m_s
+        safe = run_safe_follower_fast(self._safe, q0, path.p_control_world_m[:K],
+                                      None if v is None else v[:K], path.q_leader_rad[:K], None,
+                                      path.p_world_m)
+        clearance = np.empty(K + 1)
+        clearance[:K] = safe.clearance_m
+        clearance[K] = clearance_function(self.collision, path.q_leader_rad)(
+            safe.q_rad, np.array([K]))[0]
+        return PathRun(safe.angle_error_rad, safe.q_rad, safe.q_dot_rad_s, clearance, safe.status)
+
+    def pointable(self, q0_deg: tuple[float, ...], points_world_m: np.ndarray, steps: int,
+                  ) -> np.ndarray:
+        """(N,) final angle error (rad) pointing at each static point from q0 for ``steps``
+        cycles (the compiled batch of static starts, :func:`~stereotrack.fast.batch.run_batch`;
+        the pointing law and its null-space goals, no avoidance)."""
+        q0 = np.radians(np.asarray(q0_deg, dtype=float))
+        Q0 = np.tile(q0, (points_world_m.shape[0], 1))
+        fast = FastPointingController.from_reference(self.controller)
+        return run_batch(fast, Q0, points_world_m, steps).angle_error_rad
