@@ -21,6 +21,7 @@ NEEDS: dict[str, re.Pattern[str]] = {
     "calibrate": re.compile(r"stereotrack cell calibrate\b"),
     "remote": re.compile(r"--remote\b|stereotrack station\b"),
     "bench": re.compile(r"stereotrack bench\b"),
+    "study": re.compile(r"stereotrack study\b"),
 }
 """Extra -> what in a guide's command line needs it."""
 

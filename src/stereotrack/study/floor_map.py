@@ -49,6 +49,11 @@ def plot_floor_map(cell_file, placements: dict[str, np.ndarray], path: Path) -> 
                    min(y.min(), cell_file.operator.workspace_min_m[1]) - pad])
     hi = np.array([max(x.max(), cell_file.operator.workspace_max_m[0]) + pad,
                    max(y.max(), cell_file.operator.workspace_max_m[1]) + pad])
+    for wall in cell.walls:  # walls facing x or y within 10 m: in the picture
+        for axis in (0, 1):
+            at = wall.point_m[axis]
+            if abs(abs(wall.normal[axis]) - 1.0) < 1e-9 and abs(at) < 10.0:
+                lo[axis], hi[axis] = min(lo[axis], at - 0.3), max(hi[axis], at + 0.3)
     for wall in cell.walls:
         n = np.asarray(wall.normal[:2], dtype=float)
         if np.linalg.norm(n) < 1e-9:

@@ -1,0 +1,55 @@
+"""``stereotrack study layout``: one JSON object, and one-line errors with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import socket
+
+import pytest
+
+from stereotrack.cli.main import main
+
+
+def test_help(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["study", "layout", "--help"])
+    assert exc.value.code == 0 and "--placements" in capsys.readouterr().out
+
+
+def test_a_small_study_prints_one_json_object(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the 'study' extra is not installed")
+    args = ["study", "layout", "--out", str(tmp_path), "--placements", "1", "--paths", "1",
+            "--duration-s", "1.5", "--workspace-points", "4", "--workers", "1", "--json"]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    for key in ("placements", "paths", "wall_s", "cycles", "cycles_per_s", "workers",
+                "results_sha256", "best", "lab_rank", "dashboard"):
+        assert key in data
+    assert data["placements"] == 2 and data["workers"] == 1 and len(data["results_sha256"]) == 64
+    assert {"x_m", "y_m", "yaw_deg", "height_m", "score", "max_deg"} <= data["best"].keys()
+    assert "dashboard http://127.0.0.1:" in captured.err and "chunks (100%)" in captured.err
+    assert (tmp_path / "placements.parquet").is_file() and (tmp_path / "runs.parquet").is_file()
+
+
+def _one_line_error(capsys, args: list[str], text: str) -> None:
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    assert err.startswith("stereotrack study layout: error:") and text in err
+
+
+def test_a_region_inside_a_fixed_object(tmp_path, capsys):
+    _one_line_error(capsys, ["study", "layout", "--out", str(tmp_path), "--region", "2.0", "2.4",
+                             "-0.3", "0.3", "--placements", "4"], "table")
+
+
+def test_an_unreachable_scheduler(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the 'study' extra is not installed")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    _one_line_error(capsys, ["study", "layout", "--out", str(tmp_path), "--placements", "1",
+                             "--paths", "1", "--duration-s", "1.5", "--scheduler",
+                             f"tcp://127.0.0.1:{port}", "--scheduler-timeout-s", "1"],
+                    f"127.0.0.1:{port}")
