@@ -9,12 +9,17 @@ goals: joint centring, the stand-off band, the level roll lock) and its compiled
 (:class:`~stereotrack.collision.SafePointingController`). Each path then runs as ``simulate``
 runs it: the start aligned on the path's first target (:func:`~stereotrack.sim.align`), then
 :func:`~stereotrack.fast.sim_loop.run_safe_follower_fast` (the same kernel), the clearance of
-the last sample from one more distance query. The safe cycle's state (its carried distance
-bounds, the controller's scratch) is set back to a fresh controller's before each path, so a
-path's numbers do not depend on the paths before it (tested against ``simulate``).
+the last sample from one more distance query (one compiled distance set per placement). The
+safe cycle's state (its carried distance bounds, the controller's scratch) is set back to a
+fresh controller's before each path, so a path's numbers do not depend on the paths before it
+(tested against ``simulate``).
 
 The start (:func:`start_deg`): the cell file's ``follower.start_deg`` with A1 turned (on a 5 deg
-grid over its range) to look nearest to the workspace's centre, then aligned on it.
+grid over its range) to look nearest to the leader's start point, then aligned on it: align's
+own iteration (eq 8 in 50 ms steps at 10/s, :func:`~stereotrack.sim.align`) for
+``START_STEPS`` steps compiled (:func:`~stereotrack.fast.batch.run_batch`; the null-space
+goals make the last digits slow to settle: hundreds of steps), then :func:`~stereotrack.sim.
+align` itself for the step or two left to its 1e-7 rad.
 """
 
 from __future__ import annotations
@@ -24,17 +29,20 @@ from typing import NamedTuple
 import numpy as np
 
 from stereotrack.collision import SafePointingController, cell_collision_model
+from stereotrack.collision.clearance import joint_rows
+from stereotrack.controller import PointingController
 from stereotrack.fast.batch import run_batch
 from stereotrack.fast.controller import FastPointingController
+from stereotrack.fast.distances import FastCellDistances, fast_clearance
 from stereotrack.fast.sim_loop import run_safe_follower_fast
 from stereotrack.robot import Robot
 from stereotrack.sim import SimConfig, align, make_controller
-from stereotrack.sim.simulator import clearance_function
 from stereotrack.study.leader_paths import LeaderPath
 
 __all__ = ["A1_GRID_DEG", "PathRun", "PlacedFollower"]
 
 A1_GRID_DEG = 5.0
+START_STEPS = 2000
 
 
 class PathRun(NamedTuple):
@@ -71,6 +79,7 @@ class PlacedFollower:
                                     "a robot or an objective it does not")
         self._fresh = (fast.W.copy(), fast.pointing.work.copy())
         self._fast = fast
+        self._distances = FastCellDistances(self.collision)
 
     def start_deg(self, start_deg: tuple[float, ...], p_world_m: np.ndarray) -> tuple[float, ...]:
         """The placement's start joints (module docstring), deg."""
@@ -85,6 +94,11 @@ class PlacedFollower:
             if c > best_cos:
                 best, best_cos = a1, c
         q[0] = best
+        c = self.controller
+        aligning = PointingController(c.robot, c.task, gain_per_s=10.0, period_s=0.05,
+                                      objectives=c.objectives, joint_weights=c.joint_weights)
+        q = run_batch(FastPointingController.from_reference(aligning), q[None, :],
+                      np.asarray(p_world_m)[None, :], START_STEPS).q_final_rad[0]
         return tuple(np.degrees(align(self.controller, q, p_world_m)).tolist())
 
     def run(self, config: SimConfig, path: LeaderPath) -> PathRun:
@@ -101,8 +115,8 @@ class PlacedFollower:
                                       path.p_world_m)
         clearance = np.empty(K + 1)
         clearance[:K] = safe.clearance_m
-        clearance[K] = clearance_function(self.collision, path.q_leader_rad)(
-            safe.q_rad, np.array([K]))[0]
+        last = joint_rows(self.collision, safe.q_rad[K:], path.q_leader_rad[K:])
+        clearance[K] = fast_clearance(self._distances, last, False)[0][0]
         return PathRun(safe.angle_error_rad, safe.q_rad, safe.q_dot_rad_s, clearance, safe.status)
 
     def pointable(self, q0_deg: tuple[float, ...], points_world_m: np.ndarray, steps: int,
