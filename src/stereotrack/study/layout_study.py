@@ -118,10 +118,18 @@ def rank_placements(placements: dict[str, np.ndarray]) -> np.ndarray:
     return rank
 
 
-def _chunk_size(settings: StudySettings, n: int, workers: int) -> int:
+CHUNKS_AIMED = 64
+"""Without ``chunk_placements``: about this many chunks (at most ``CHUNK_MAX`` placements each):
+enough for the workers to share out the slow ones (a placement in contact costs ten times one
+in the clear), and not dependent on the workers, so a study resumed on other workers finds its
+chunks."""
+CHUNK_MAX = 4
+
+
+def _chunk_size(settings: StudySettings, n: int) -> int:
     if settings.chunk_placements:
         return settings.chunk_placements
-    return int(min(max(np.ceil(n / (4 * workers)), 1), 8))
+    return int(min(max(np.ceil(n / CHUNKS_AIMED), 1), CHUNK_MAX))
 
 
 def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
@@ -141,7 +149,7 @@ def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
                                 "continue the one there)", f"{out_dir} holds a study")
     context, placements, cell = prepare(cell_path, settings)
     n_workers = workers or (1 if scheduler else default_workers())
-    size = _chunk_size(settings, len(placements), n_workers)
+    size = _chunk_size(settings, len(placements))
     chunks = [placements[i:i + size] for i in range(0, len(placements), size)]
     keys = [chunk_key(context, c) for c in chunks]
     todo = [i for i, k in enumerate(keys) if not (resume and chunk_done(out_dir, k))]
