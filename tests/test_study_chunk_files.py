@@ -47,3 +47,13 @@ def test_the_hash_sees_every_value():
     for name, value in (("score", np.array([0.1, 0.2, 0.30000000000000004])),
                         ("blocked", np.array(["", "y", ""], dtype=object))):
         assert results_sha256({**table, name: value}) != h
+
+
+def test_a_chunk_without_runs_every_placement_blocked_joins_the_others(tmp_path):
+    runs, rows = _chunk([1])
+    write_chunk(tmp_path, "a", {k: np.asarray(v) for k, v in runs.items()}, rows)
+    empty = {"placement": np.zeros(0, np.int64), "path": np.zeros(0, np.int64),
+             "max_deg": np.zeros(0)}
+    write_chunk(tmp_path, "b", empty, _chunk([0])[1])
+    runs_table, table = read_tables(tmp_path, ["a", "b"])
+    assert runs_table["placement"].tolist() == [1, 1] and table["placement"].tolist() == [0, 1]

@@ -38,9 +38,12 @@ from stereotrack.study.singular_points import count_inside
 __all__ = ["ChunkResult", "chunk_key", "compute_chunk"]
 
 
+INTEGER_COLUMNS = ("placement", "path", "path_seed")
+
+
 class ChunkResult(NamedTuple):
     key: str
-    runs: dict[str, list]
+    runs: dict[str, np.ndarray]
     """Columns of the per-(placement, path) table."""
     placements: dict[str, list]
     """Columns of the per-placement table."""
@@ -96,7 +99,9 @@ def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkRe
             rows[name].append(value)
         rows["cycles"].append(cycles)
         cycles_total += cycles
-    return ChunkResult(chunk_key(context, placements), runs, rows, cycles_total,
+    typed = {name: np.asarray(values, dtype=np.int64 if name in INTEGER_COLUMNS else np.float64)
+             for name, values in runs.items()}  # typed even when every placement is blocked
+    return ChunkResult(chunk_key(context, placements), typed, rows, cycles_total,
                        time.perf_counter() - started)
 
 

@@ -35,7 +35,7 @@ def _chunk_paths(out_dir: Path, key: str) -> tuple[Path, Path]:
     return d / f"{key}.runs.parquet", d / f"{key}.placements.parquet"
 
 
-def write_table(columns: dict[str, list], path: Path) -> None:
+def write_table(columns: dict, path: Path) -> None:
     """A table (columns of equal length) as Parquet at ``path``, atomically."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -46,8 +46,7 @@ def write_table(columns: dict[str, list], path: Path) -> None:
     os.replace(tmp, path)
 
 
-def write_chunk(out_dir: Path, key: str, runs: dict[str, list],
-                placements: dict[str, list]) -> None:
+def write_chunk(out_dir: Path, key: str, runs: dict, placements: dict) -> None:
     """The chunk's two files (runs first, placements last) and its line in computed.log."""
     runs_path, placements_path = _chunk_paths(out_dir, key)
     write_table(runs, runs_path)
