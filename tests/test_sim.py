@@ -176,3 +176,16 @@ def test_compiled_operator_motion_matches_its_python_loop() -> None:
     m = OperatorMotion(np.array([2.0, 0.0, 1.4]), seed=9)
     for a, b in zip(m._sample(T, compiled=True), m._sample(T, compiled=False), strict=True):
         assert np.max(np.abs(a - b)) < 1e-12
+
+
+def test_the_leaders_start_and_box_are_settings_of_a_tracking_run():
+    from stereotrack.errors import InvalidInputError
+
+    small = simulate(SimConfig(scenario="tracking", duration_s=3.0, leader_box_half_m=(0.05,) * 3,
+                               leader_q0_deg=(10.0, -90.0, 90.0, 0.0, 90.0, 0.0)))
+    p = small.p_world_m
+    assert np.all(np.abs(p - p[0]) < 0.1)  # r0 +- 0.05 m (the filter overshoots a little)
+    default = simulate(SimConfig(scenario="tracking", duration_s=3.0))
+    assert not np.allclose(default.p_world_m[0], p[0])  # another start: A1 at 10 deg
+    with pytest.raises(InvalidInputError, match="leader_box_half_m"):
+        SimConfig(scenario="tracking", leader_box_half_m=(0.1, 0.0, 0.1))

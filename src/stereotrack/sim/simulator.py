@@ -136,6 +136,10 @@ class SimConfig:
             raise InvalidInputError("period (--period-ms)",
                                     f"{lo * 1e3:g} to {hi * 1e3:g} ms",
                                     f"{self.period_s * 1e3:g} ms")
+        box = self.leader_box_half_m
+        if box is not None and not (len(box) == 3 and all(math.isfinite(v) and v > 0
+                                                            for v in box)):
+            raise InvalidInputError("leader_box_half_m", "3 finite half-sides > 0 m", f"{box}")
         if self.duration_s is not None and not (math.isfinite(self.duration_s)
                                                 and 0 < self.duration_s <= 3600):
             raise InvalidInputError("duration_s", "a duration in (0, 3600] s", f"{self.duration_s}")

@@ -15,7 +15,8 @@
    Dask task (:func:`~stereotrack.study.chunk.compute_chunk`), written as soon as it comes back
    (:mod:`stereotrack.study.chunk_files`), a progress line per chunk;
 5. the tables joined in canonical order, each placement's rank (by score, best first; ties by
-   index; blocked placements last), ``results_sha256``, the floor map and the proposed cell file.
+   index; blocked placements last), ``results_sha256``, the floor map and the proposed cell file,
+   the summary (the ``--json`` object) in DIR/study.json.
 
 ``after_chunk(done)`` is called after each chunk is written (``done``: how many this run);
 an exception from it ends the study there (the tests stop a study that way).
@@ -23,6 +24,7 @@ an exception from it ends the study there (the tests stop a study that way).
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from importlib import metadata
@@ -203,4 +205,5 @@ def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
         "out": str(out_dir),
     }
     summary.update(write_outputs(cell, context.cell_text, table, out_dir))
+    (out_dir / "study.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return StudyResult(summary, table, runs, cell)
