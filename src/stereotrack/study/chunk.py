@@ -49,6 +49,9 @@ class ChunkResult(NamedTuple):
     """Columns of the per-placement table."""
     cycles: int
     compute_s: float
+    """The task's wall time."""
+    cpu_s: float
+    """The CPU time its process spent on it (on a shared machine: what the work costs)."""
 
 
 def chunk_key(context: StudyContext, placements: list[Placement]) -> str:
@@ -66,7 +69,7 @@ def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkRe
     import numba
 
     numba.set_num_threads(1)  # one core per worker: the static points' batch runs serially
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     state = worker_state(context)
     cf, s = state.cell_file, context.settings
     floor = cf.collision.floor_z_m or 0.0
@@ -102,7 +105,7 @@ def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkRe
     typed = {name: np.asarray(values, dtype=np.int64 if name in INTEGER_COLUMNS else np.float64)
              for name, values in runs.items()}  # typed even when every placement is blocked
     return ChunkResult(chunk_key(context, placements), typed, rows, cycles_total,
-                       time.perf_counter() - started)
+                       time.perf_counter() - started, time.process_time() - cpu)
 
 
 def _judge(state, context: StudyContext, configs: list, index: int, T: np.ndarray,  # noqa: ANN001

@@ -159,7 +159,7 @@ def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "computed.log").touch()
     cycles = 0
-    compute_s = 0.0
+    compute_s = cpu_s = 0.0
     dashboard = None
     with study_client(workers, scheduler, scheduler_timeout_s) as client:
         dashboard = client.dashboard_link
@@ -177,6 +177,7 @@ def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
             write_chunk(out_dir, result.key, result.runs, result.placements)
             cycles += result.cycles
             compute_s += result.compute_s
+            cpu_s += result.cpu_s
             elapsed = time.perf_counter() - started
             say(f"{done}/{len(todo)} chunks ({100 * done // max(len(todo), 1)}%), "
                 f"{cycles:.3g} cycles, {elapsed:.0f} s")
@@ -198,6 +199,8 @@ def run_study(cell_path: Path | None, settings: StudySettings, out_dir: Path, *,
         "cycles_all_chunks": int(np.sum(table["cycles"])),
         "task_s": compute_s,
         "cycles_per_task_s": cycles / compute_s if compute_s > 0 else 0.0,
+        "task_cpu_s": cpu_s,
+        "cycles_per_cpu_s": cycles / cpu_s if cpu_s > 0 else 0.0,
         "workers": n_workers, "chunks": len(chunks), "chunks_computed": len(todo),
         "chunks_reused": len(chunks) - len(todo),
         "chunks_computed_twice": len(logged) - len(set(logged)),
