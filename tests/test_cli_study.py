@@ -53,3 +53,39 @@ def test_an_unreachable_scheduler(tmp_path, capsys):
                              "--paths", "1", "--duration-s", "1.5", "--scheduler",
                              f"tcp://127.0.0.1:{port}", "--scheduler-timeout-s", "1"],
                     f"127.0.0.1:{port}")
+
+
+def test_a_study_killed_after_its_second_chunk_resumes_computing_each_chunk_once(tmp_path,
+                                                                                   capsys):
+    """The command killed (SIGKILL, its workers with it) once its 2nd chunk file exists (waiting
+    for the file, not for a time), then resumed: every chunk computed once in all."""
+    pytest.importorskip("distributed", reason="the 'study' extra is not installed")
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = ["study", "layout", "--out", str(tmp_path), "--placements", "3", "--paths", "1",
+            "--duration-s", "1.5", "--workspace-points", "4", "--workers", "1",
+            "--chunk-placements", "1"]
+    p = subprocess.Popen([sys.executable, "-m", "stereotrack.cli.main", *args],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    chunks = tmp_path / "chunks"
+    try:
+        give_up = time.monotonic() + 300.0  # a guard against a hang, not the test's clock
+        while len(list(chunks.glob("*.placements.parquet"))) < 2:
+            assert p.poll() is None, "the study ended before its 2nd chunk"
+            assert time.monotonic() < give_up
+            time.sleep(0.05)
+    finally:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+    done = len(list(chunks.glob("*.placements.parquet")))
+    assert main([*args, "--resume", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["chunks"] == 4 and data["chunks_reused"] == done >= 2
+    assert data["chunks_computed"] == 4 - done and data["chunks_computed_twice"] == 0
+    keys = (tmp_path / "computed.log").read_text().split()
+    assert len(keys) == len(set(keys))  # no chunk computed twice over both runs
