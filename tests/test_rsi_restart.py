@@ -209,3 +209,49 @@ def test_over_udp_a_controller_restarting_from_its_address_is_held_then_followed
     assert report2.max_speed_ratio <= SPEED_FRACTION + 1e-6
     assert server.session.stats.restarts == 1
     assert pointing_error_deg(np.radians(report2.q_final_deg)) < 0.5
+
+
+@pytest.mark.parametrize("mode", [Mode.ABSOLUTE, Mode.RELATIVE])
+@pytest.mark.parametrize("how", ["paused", "timeout-longer"])
+def test_a_robot_that_carried_on_through_a_long_silence_is_followed_on(mode, how, caplog):
+    """A silence longer than restart_after_s that the robot's session carried on through: an
+    emulator paused for 2 s (its clock stopped with it: IPOC moves on by one cycle) or a
+    controller whose RSI timeout is longer than the silence (its IPOC counts the 1.5 s, its
+    Delay every cycle of it, HOLDON). Its correction is the session's: answering it as a new
+    session (correction 0) commanded it back by the whole correction in one cycle (a speed
+    fault: the robot's step of 6.5 deg against 0.6 in ``rsi demo`` with both robots paused)."""
+    s = session(mode)
+    emu = robot(mode)
+    drive(emu, s, 400)
+    moved_deg = np.degrees(np.abs(emu.correction)).max()
+    assert moved_deg > 5.0
+    silence_s = 2.0 if how == "paused" else 1.5
+    if how == "timeout-longer":
+        emu.skip_cycles(round(silence_s / emu.period_s) - 1)  # unanswered: Delay counts them
+        t0 = 0.0
+    else:
+        t0 = silence_s  # the robot's own clock did not run
+    with caplog.at_level(logging.WARNING, logger="stereotrack.rsi.pc.session"):
+        drive(emu, s, 2000, t0)
+    assert emu.fault is None, emu.fault
+    assert emu.max_speed_ratio <= SPEED_FRACTION + 1e-6
+    assert s.stats.restarts == 0 and s.stats.carried_on == 1
+    assert not [r for r in caplog.records if BEGAN_ANEW in r.getMessage()]
+    assert [r for r in caplog.records if "carried on" in r.getMessage()]
+    assert pointing_error_deg(emu.q_act) < 0.05
+
+
+def test_carried_on_by_ipoc_and_delay():
+    from stereotrack.rsi.pc.link_monitor import LinkMonitor
+    from stereotrack.rsi.pc.restart import carried_on
+
+    link = LinkMonitor(0.004)
+    assert carried_on(link, 1000, 0) is None  # nothing before
+    for k in range(3):
+        link.update(1000 + 4 * k, 2, 0.004 * k)
+    assert "one cycle" in carried_on(link, 1012, 2)  # the next cycle after the silence
+    assert "counted the 99" in carried_on(link, 1408, 101)  # 99 cycles lost, all late
+    assert carried_on(link, 1408, 50) is None  # Delay counted fewer: a new session
+    assert carried_on(link, 1408, None) is None  # no Delay: nothing shows it carried on
+    assert carried_on(link, 16, 0) is None  # IPOC back
+    assert carried_on(link, 1010, 2) is None  # off the IPOC grid

@@ -60,16 +60,23 @@ class LinkMonitor:
         """The IPOC of the last datagram (None: none yet)."""
         return self._ipoc
 
+    def steps_to(self, ipoc: int) -> int | None:
+        """Robot cycles from the last datagram to one with this IPOC, by the step learnt so far
+        (1: the next; None where the step is not known, IPOC did not go forward or jumped off
+        the grid or by more than ``_HUGE_STEPS``)."""
+        step = self.ipoc_step
+        if self._ipoc is None or step is None:
+            return None
+        ratio = (ipoc - self._ipoc) / step
+        if ratio < 1.0 or ratio > _HUGE_STEPS or abs(ratio - round(ratio)) > 0.25:
+            return None
+        return round(ratio)
+
     def lost_before(self, ipoc: int) -> int:
         """Robot packets missing before a datagram with this IPOC, by the step learnt so far
         (0 where the step is not known, IPOC did not go forward or jumped off the grid)."""
-        step = self.ipoc_step
-        if self._ipoc is None or step is None:
-            return 0
-        ratio = (ipoc - self._ipoc) / step
-        if ratio < 1.0 or ratio > _HUGE_STEPS or abs(ratio - round(ratio)) > 0.25:
-            return 0
-        return round(ratio) - 1
+        steps = self.steps_to(ipoc)
+        return 0 if steps is None else steps - 1
 
     def update(self, ipoc: int, delay: int | None, t_s: float) -> LinkEvent:
         self.packets += 1

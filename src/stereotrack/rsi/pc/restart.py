@@ -11,7 +11,12 @@ then follow with every step bounded from there) when any of these is seen in a d
 IPOC n, the Delay D and the measured axes q_m against the last datagram n', D' and the last
 command q_c:
 
-* a silence longer than ``SessionConfig.restart_after_s`` (the session's own rule);
+* a silence longer than ``SessionConfig.restart_after_s`` (the session's own rule: longer than
+  RSI's usual timeout of 100 cycles), unless the datagram shows that the robot carried on
+  through it (:func:`carried_on`): its IPOC moved on by one cycle (it did not see the silence:
+  a paused emulator or simulator), or its Delay counted every cycle its IPOC says went
+  unanswered (a controller whose RSI timeout is longer than the silence). Answering such a
+  robot as a new session would command it back by its whole correction;
 * IPOC went back, n < n' (a controller's IPOC is its clock; a simulator's counter starts again);
 * cycles were lost and Delay did not count them: l = round((n - n') / step) - 1 > 0 robot
   cycles went unanswered, which a robot carrying on counts as late (its Delay counts every cycle
@@ -49,7 +54,8 @@ import math
 from stereotrack.rsi.pc.link_monitor import LinkMonitor
 from stereotrack.rsi.pc.safety import SafetyLimits
 
-__all__ = ["TRACKING_LAG_S", "LagBound", "began_anew", "farthest_beyond", "margin_rad"]
+__all__ = ["TRACKING_LAG_S", "LagBound", "began_anew", "carried_on", "farthest_beyond",
+           "margin_rad"]
 
 TRACKING_LAG_S = 0.2
 """The longest servo time constant allowed for (the emulator's largest; a real KUKA axis lags a
@@ -70,6 +76,20 @@ def began_anew(link: LinkMonitor, ipoc: int, delay: int | None) -> str | None:
         if lost > 0 and delay - link.delay_last < lost:
             return (f"{where}, {lost} cycles unanswered and its Delay {delay} after "
                     f"{link.delay_last}")
+    return None
+
+
+def carried_on(link: LinkMonitor, ipoc: int, delay: int | None) -> str | None:
+    """How a datagram (IPOC, Delay) after a long silence shows that the robot's RSI session
+    carried on through it (module docstring); None: nothing shows it (a new session)."""
+    steps = link.steps_to(ipoc)
+    if steps is None:
+        return None
+    if steps == 1:
+        return "its IPOC moved on by one cycle: it did not see the silence"
+    lost = steps - 1
+    if delay is not None and link.delay_last is not None and delay - link.delay_last >= lost:
+        return f"its Delay counted the {lost} unanswered cycles"
     return None
 
 

@@ -14,7 +14,8 @@ Per valid robot datagram (IPOC k, measured axes q_k):
    than the robot packets that never reached us) are taken back (the robot kept its previous
    command), and after any lost cycle the robot is known to have stood still for it. A robot
    whose RSI began anew (:mod:`stereotrack.rsi.pc.restart`: a silence over
-   ``restart_after_s``, IPOC going back, lost cycles its Delay did not count, or its
+   ``restart_after_s`` it did not carry on through, IPOC going back, lost cycles its Delay did
+   not count, or its
    measured axes farther from the command than its tracking lag, the guard: a ``jump``) starts
    a new session at this datagram, as in 2: held at the start position it reports (logged once
    per restart).
@@ -81,7 +82,13 @@ from stereotrack.rsi.errors import DatagramError
 from stereotrack.rsi.pc.aspos_reading import AsposMonitor
 from stereotrack.rsi.pc.joint_estimate import band_rad, joint_estimate
 from stereotrack.rsi.pc.link_monitor import LinkMonitor
-from stereotrack.rsi.pc.restart import LagBound, began_anew, farthest_beyond, margin_rad
+from stereotrack.rsi.pc.restart import (
+    LagBound,
+    began_anew,
+    carried_on,
+    farthest_beyond,
+    margin_rad,
+)
 from stereotrack.rsi.pc.safety import Clamp, Proposal, SafetyLayer, SafetyLimits
 from stereotrack.rsi.pc.session_types import CycleRecord, Planner, Prepared, SessionConfig
 from stereotrack.rsi.pc.stats import SessionStats
@@ -292,12 +299,20 @@ class FollowerSession:
     def _cycle(self, msg: RobDatagram, data: bytes, t_s: float) -> bytes:
         # plain floats on the reply path: on six joints several times faster than numpy
         stats = self.stats
-        if self._t_last is not None and t_s - self._t_last > self.config.restart_after_s:
-            self._restart(f"silent for {t_s - self._t_last:.2f} s")
-        else:
-            why = began_anew(self.link, msg.ipoc, msg.delay) or self._off_by(msg)
-            if why is not None:
-                self._restart(why)
+        why = began_anew(self.link, msg.ipoc, msg.delay)
+        if (why is None and self._t_last is not None
+                and t_s - self._t_last > self.config.restart_after_s):
+            silence = t_s - self._t_last
+            on = carried_on(self.link, msg.ipoc, msg.delay)
+            if on is None:
+                why = f"silent for {silence:.2f} s"
+            else:
+                log.warning("the robot was silent for %.2f s and carried on (%s): following on "
+                            "from its last command", silence, on)
+                self.stats.carried_on += 1
+        why = why or self._off_by(msg)
+        if why is not None:
+            self._restart(why)
         event = self.link.update(msg.ipoc, msg.delay, t_s)
         if self._t_last is not None:
             stats.interval(int((t_s - self._t_last) * 1e9))

@@ -54,6 +54,9 @@ class StatsSummary:
     restarts: int = 0
     """New RSI sessions of the robot (:mod:`stereotrack.rsi.pc.restart`: a long silence, its IPOC
     or Delay begun anew, its measured axes far from the command)."""
+    carried_on: int = 0
+    """Long silences the robot's RSI session carried on through (its IPOC and Delay say so:
+    :func:`stereotrack.rsi.pc.restart.carried_on`): followed on, no new session."""
     prepared_answers: int = 0
     """Answers sent as prepared before the datagram (the answer path); the rest went the full
     path (:mod:`stereotrack.rsi.pc.session`)."""
@@ -107,7 +110,8 @@ class StatsSummary:
             f"{self.foreign_datagrams}, IPOC-only skipped {self.ipoc_only_skipped}, measured out "
             f"of range {self.measured_out_of_range}",
             f"safety clamps {dict(self.clamps) or 0}, watchdog hold cycles "
-            f"{self.watchdog_hold_cycles}, rollbacks {self.rollbacks}, restarts {self.restarts}",
+            f"{self.watchdog_hold_cycles}, rollbacks {self.rollbacks}, restarts {self.restarts}"
+            + (f", carried on through {self.carried_on} silence(s)" if self.carried_on else ""),
             f"answers prepared {self.prepared_answers}, full path {self.full_answers}; robot "
             f"decimals {self.robot_decimals}, ASPos reading {self.aspos_reading} (misfits "
             f"{self.aspos_misfits})",
@@ -139,6 +143,7 @@ class SessionStats:
         self.watchdog_hold_cycles = 0
         self.rollbacks = 0
         self.restarts = 0
+        self.carried_on = 0
         self.fast_answers = 0
         self.full_answers = 0
         self.robot_decimals: int | None = None
@@ -185,6 +190,7 @@ class SessionStats:
             watchdog_hold_cycles=self.watchdog_hold_cycles,
             rollbacks=self.rollbacks,
             restarts=self.restarts,
+            carried_on=self.carried_on,
             prepared_answers=self.fast_answers,
             full_answers=self.full_answers,
             robot_decimals=self.robot_decimals,
