@@ -50,9 +50,18 @@ DEFAULT_JERK_PSD_M2_S5 = 1.0
 gamepad-like synthetic leader motion at up to 0.5 m/s (tests/test_estimation.py)."""
 DEFAULT_ACCEL_PSD_M2_S3 = 0.03
 """White-acceleration PSD default (model "cv")."""
-DEFAULT_SNAP_PSD_M2_S7 = 3000.0
+DEFAULT_SNAP_PSD_M2_S7 = 1000.0
 """White-snap PSD default (model "cj"): tuned in the closed loop on the simulator's jerk-limited
-operator motion (0.5 m/s, 36 ms delay, 0.5 mm noise, 12 ms)."""
+operator motion (0.5 m/s, 36 ms delay, 0.5 mm noise, 12 ms; ``benchmarks/leader_estimate.py``).
+Against the former 3000 it lowers the tracking scenario's maximum and RMS error by 7 % (mean
+of seeds 0-7), the static target's pointing jitter by 14 % and the errors at 2 mm noise by
+5-7 % (mean of seeds 0-3); 300 and 10000 are worse on tracking. No position-only filter tried
+did much better: an IMM of a quiet and a manoeuvring constant-jerk model, noise adapted to the
+innovations, a constant-acceleration model or the operator motion's own third-order model
+(all within 5 % of this or worse), and the best linear predictor fitted to the motion
+(least squares over the last 40 measurements; 80 do no better) is only 12 % below it in
+RMS: with 0.5 mm noise and 48 ms from the last measurement to the end of
+the control step, the error is mostly the noise of the extrapolated velocity."""
 DEFAULT_PSD = {"cv": DEFAULT_ACCEL_PSD_M2_S3, "ca": DEFAULT_JERK_PSD_M2_S5,
                "cj": DEFAULT_SNAP_PSD_M2_S7}
 

@@ -34,8 +34,10 @@ def _estimate_exact(t_s, meas, p_true, v_true, config) -> TargetArrays:  # noqa:
 KALMAN_MODEL = "cj"
 """Motion model of the simulator's leader estimator: constant jerk (white snap), which matches a
 leader whose motion is jerk-limited (:class:`~stereotrack.sim.leader_motion.OperatorMotion`).
-On the tracking scenario's seeds 0-3 (36 ms delay, 0.5 mm noise) it gave maximum angle errors
-25-32 times lower than P = 0 (RMS 35-44 times); the constant-acceleration model gave 18-23."""
+On the tracking scenario's seeds 0-3 (36 ms delay, 0.5 mm noise) it gives maximum angle errors
+0.12-0.16 deg, 25-33 times lower than P = 0 (the constant-acceleration model: 18-23 times);
+the exact target motion gives 0.011-0.015 deg (see DEFAULT_SNAP_PSD_M2_S7 for why a filter on
+positions alone stays this far from it)."""
 
 
 def _estimate_kalman(t_s, meas, p_true, v_true, config) -> TargetArrays:  # noqa: ANN001
