@@ -43,6 +43,25 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--estimator", default="none",
                    help="target estimate: none (the paper: delayed position, P = 0), exact "
                    "(oracle), or an installed estimator")
+    p.add_argument("--target", choices=("leader", "vision", "fused"), default="leader",
+                   help="where the follower's target comes from: leader (the leader's measured "
+                   "point through --estimator), vision (the follower's stereo camera measuring "
+                   "the marker on the leader's tool, alone) or fused (the images, the leader's "
+                   "joints and its commanded motion in one filter) (default leader)")
+    p.add_argument("--leader-base-error", type=float, nargs=2, default=(0.0, 0.0),
+                   metavar=("MM", "DEG"),
+                   help="the leader's base believed MM along x and DEG about z off the truth "
+                   "(an uncalibrated cell): it moves what the joints say, not the images")
+    p.add_argument("--marker-covered", type=float, nargs=2, default=None,
+                   metavar=("START_S", "END_S"),
+                   help="vision, fused: the marker covered from START_S to END_S")
+    p.add_argument("--camera-hz", type=float, default=27.8,
+                   help="vision, fused: the camera's frame rate (default 27.8: every third "
+                   "12 ms cycle)")
+    p.add_argument("--vision-latency-ms", type=float, nargs=2, default=(40.0, 80.0),
+                   metavar=("MIN", "MAX"),
+                   help="vision, fused: capture-to-result time, drawn per frame (default 40 80: "
+                   "a slow frame can arrive after the next)")
     p.add_argument("--avoid", choices=("on", "off"), default="off",
                    help="collision avoidance against the leader and the cell (default off)")
     p.add_argument("--level-camera", choices=("on", "off"), default="on",
@@ -64,8 +83,20 @@ def config_from_args(args: argparse.Namespace):  # noqa: ANN201
         target_m=None if args.target_m is None else tuple(args.target_m),
         estimator=args.estimator, leader_speed_m_s=args.leader_speed,
         avoid=args.avoid == "on",
+        target=args.target, leader_base_error=tuple(args.leader_base_error),
+        marker_covered_s=None if args.marker_covered is None else tuple(args.marker_covered),
+        camera_period_s=_camera_period_s(args.camera_hz),
+        vision_latency_s=tuple(v / 1000.0 for v in args.vision_latency_ms),
         level_camera_gain_per_s=LEVEL_GAIN_PER_S if args.level_camera == "on" else 0.0,
     )
+
+
+def _camera_period_s(hz: float) -> float:
+    from stereotrack.errors import InvalidInputError
+
+    if not (hz == hz and 1.0 <= hz <= 200.0):
+        raise InvalidInputError("--camera-hz", "a frame rate of 1 to 200 Hz", f"{hz}")
+    return 1.0 / hz
 
 
 def cell_from_args(args: argparse.Namespace):  # noqa: ANN201
@@ -149,7 +180,8 @@ def settings_of(args: argparse.Namespace) -> dict[str, object]:
     """The run's settings as given (the simulator's options and the robot's), for summary.json."""
     names = ("scenario", "task", "gain", "period_ms", "delay_ms", "noise_mm", "duration_s",
              "seed", "q0_deg", "target_m", "leader_speed", "estimator", "avoid", "level_camera",
-             "robot", "camera_frame", "camera_link", "camera_xyz_rpy", "lock_joints")
+             "robot", "camera_frame", "camera_link", "camera_xyz_rpy", "lock_joints", "target",
+             "leader_base_error", "marker_covered", "camera_hz", "vision_latency_ms")
     out: dict[str, object] = {}
     for name in names:
         value = getattr(args, name, None)

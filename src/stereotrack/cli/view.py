@@ -105,6 +105,10 @@ def run(args: argparse.Namespace) -> int:
     cell = cell_from_args(args)
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise InvalidInputError("--speed", "a finite speed > 0 m/s", f"{args.speed}")
+    if config.target != "leader" or any(config.leader_base_error):
+        raise InvalidInputError("--target / --leader-base-error", "the leader's point in the "
+                                "live viewer (vision and fused: stereotrack simulate --view)",
+                                f"{config.target}, {list(config.leader_base_error)}")
     mcap = args.record is not None and args.record.suffix == ".mcap"
     if args.record is not None and not mcap:
         output_dir(args.record, "--record")

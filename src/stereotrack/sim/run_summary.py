@@ -42,6 +42,20 @@ def summarize(result: SimResult) -> RunSummary:
     if result.follower_lower_rad is not None and result.follower_upper_rad is not None:
         warnings += limit_warnings(result.t_s, result.q_rad, result.follower_lower_rad,
                                    result.follower_upper_rad)
+    image = result.image
+    image_max = image_rms = None
+    coasting_s = holding_s = 0.0
+    if image is not None:
+        from stereotrack.estimation import FusedStatus
+        from stereotrack.sim.image_target_run import STATUS_CODES as ESTIMATE_CODES
+        from stereotrack.sim.image_target_run import image_errors_deg_after
+
+        image_max, image_rms = image_errors_deg_after(
+            result.t_s, image.image_error_rad, settle if settle is not None else 0.0)
+        coasting_s = cfg.period_s * int(np.count_nonzero(
+            image.estimate_status == ESTIMATE_CODES[FusedStatus.COASTING]))
+        holding_s = cfg.period_s * int(np.count_nonzero(
+            image.estimate_status == ESTIMATE_CODES[FusedStatus.HOLDING]))
     return RunSummary(
         task=cfg.task,
         scenario=cfg.scenario,
@@ -60,6 +74,13 @@ def summarize(result: SimResult) -> RunSummary:
         robot=result.follower_name,
         compiled_path=result.compiled,
         warnings=tuple(warnings),
+        target=cfg.target,
+        image_max_error_deg_after_settle=image_max,
+        image_rms_error_deg_after_settle=image_rms,
+        vision_frames=0 if image is None else image.frames,
+        vision_accepted=0 if image is None else image.accepted,
+        coasting_s=_time(coasting_s),
+        holding_s=_time(holding_s),
     )
 
 

@@ -44,9 +44,11 @@ from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNa
 from stereotrack.objectives import LEVEL_ROLL_RAD, JointCentring, RollLock, StandOffBand
 from stereotrack.robot import Robot
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
+from stereotrack.sim.base_error import BaseError
 from stereotrack.sim.follower import FollowerRun, run_follower
+from stereotrack.sim.image_target_run import IMAGE_TARGETS, ImageRun, simulate_image_target
 from stereotrack.sim.leader_arm import leader_loop
-from stereotrack.sim.measurement import MeasurementModel
+from stereotrack.sim.measurement import MeasurementModel, Measurements
 from stereotrack.sim.pipeline import ClearanceBehind, LeaderAhead, Streams
 from stereotrack.sim.run_summary import summarize
 from stereotrack.sim.scenarios import (
@@ -84,6 +86,8 @@ period of 0.004 is 4 microseconds: milliseconds typed as seconds, or the reverse
 
 log = logging.getLogger(__name__)
 
+TARGETS = ("leader", *IMAGE_TARGETS)
+
 
 
 @dataclass(frozen=True)
@@ -112,12 +116,27 @@ class SimConfig:
     world up is image up), for runs a person watches; 0 leaves the roll free (the paper)."""
     avoid: bool = False
     """Collision avoidance (stereotrack.collision.SafePointingController) on the follower."""
+    target: str = "leader"
+    """Where the target comes from: "leader" (the leader's measured point through
+    ``estimator``), "vision" (the follower's camera alone) or "fused" (both and the commanded
+    motion: :mod:`stereotrack.sim.image_target_run`)."""
+    leader_base_error: tuple[float, float] = (0.0, 0.0)
+    """(MM, DEG): the leader's base believed MM along x and DEG about z off the truth
+    (:mod:`stereotrack.sim.base_error`); it moves what the joints say, not the images."""
+    camera_period_s: float = 0.036
+    vision_latency_s: tuple[float, float] = (0.04, 0.08)
+    marker_covered_s: tuple[float, float] | None = None
+    """(start, end): the marker covered in this time span."""
 
     def __post_init__(self) -> None:
         scenario_defaults(self.scenario)
         make_task(self.task)
         if self.estimator not in ESTIMATORS:
             raise UnknownNameError("estimator", self.estimator, list(ESTIMATORS))
+        if self.target not in TARGETS:
+            raise UnknownNameError("target", self.target, list(TARGETS))
+        if not (math.isfinite(self.camera_period_s) and 0.005 <= self.camera_period_s <= 1.0):
+            raise InvalidInputError("camera_period_s", "5 ms to 1 s", f"{self.camera_period_s}")
         if not (math.isfinite(self.level_camera_gain_per_s)
                 and self.level_camera_gain_per_s >= 0):
             raise InvalidInputError("level_camera_gain_per_s", "a finite value >= 0",
@@ -168,6 +187,8 @@ class SimResult(NamedTuple):
     follower_upper_rad: np.ndarray | None = None
     """The follower's joint range (for the summary's joint-limit warning)."""
     follower_name: str = ""
+    image: ImageRun | None = None
+    """With ``target`` vision or fused: the camera's side of the run."""
 
 
 def make_controller(robot: Robot, config: SimConfig) -> PointingController:
@@ -292,6 +313,8 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     follower = cell.follower
     q_leader = None
     ahead = None
+    r_dot_ref = None
+    images = config.target in IMAGE_TARGETS
     measurement = MeasurementModel(config.delay_s, config.noise_m, config.seed)
     if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
@@ -299,10 +322,12 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         r0 = leader.camera_pose(q_home)[0]
         r, r_dot = leader_motion(config.scenario, r0, config.seed,
                                  config.leader_speed_m_s).sample(t)
+        r_dot_ref = r_dot
         ahead = LeaderAhead(worker, leader_loop(leader, q_home, t, r, r_dot), t,
                             measurement if defaults.target_m is None else None)
         p_true, v_true, q_leader = ahead.p_world_m, ahead.v_world_m_s, ahead.q_rad
-        if config.estimator not in STREAMED_ESTIMATORS:
+        if config.estimator not in STREAMED_ESTIMATORS or images or any(
+                config.leader_base_error):
             ahead.ready()
     if q_leader is None or defaults.target_m is not None:
         target = config.target_m if config.target_m is not None else (
@@ -320,8 +345,16 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         meas = ahead.measurements
     else:
         meas = measurement.measure(t, p_true)
+    if images and (q_leader is None or defaults.target_m is not None):
+        raise InvalidInputError("target", "the leader's point (the approach or tracking "
+                                "scenario) for vision or fused", f"{config.scenario}")
+    if any(config.leader_base_error) and not images and q_leader is not None:
+        mm, deg = config.leader_base_error
+        base = BaseError(mm * 1e-3, deg, cell.leader.T_world_base[:3, 3])
+        meas = Measurements(base.believed_points(meas.p_world_m), meas.t_measured_s)
     # none and exact pass the arrays through, still filling in; kalman waited for them above
-    p_ctrl, v_ctrl = ESTIMATORS[config.estimator](t, meas, p_true, v_true, config)
+    p_ctrl, v_ctrl = (ESTIMATORS["none"] if images else ESTIMATORS[config.estimator])(
+        t, meas, p_true, v_true, config)
 
     def all_rows() -> None:
         if ahead is not None:
@@ -354,6 +387,9 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     rows = np.arange(0, K + 1, stride)
     if rows[-1] != K:
         rows = np.append(rows, K)
+    if images:
+        return _image_result(config, cell, controller, q0, t, q_leader, meas, r_dot_ref,
+                             p_true, collision, rows, started, progress)
     if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
         from stereotrack.fast.sim_loop import run_safe_follower_fast
 
@@ -412,3 +448,27 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
 
 def _streams(ahead: LeaderAhead | None, behind: ClearanceBehind | None) -> Streams | None:
     return None if ahead is None else Streams(ahead, behind)
+
+
+def _image_result(config: SimConfig, cell: Cell, controller: PointingController, q0: np.ndarray,
+                  t: np.ndarray, q_leader: np.ndarray, meas: Measurements,
+                  r_dot: np.ndarray | None, p_true: np.ndarray,
+                  collision: CollisionModel | None, rows: np.ndarray, started: float,
+                  progress: Callable[[int, int], None] | None) -> SimResult:
+    """The run with the target from the camera (:mod:`stereotrack.sim.image_target_run`)."""
+    if config.avoid:
+        raise InvalidInputError("avoid", f"off with target {config.target}", "on")
+    follower = cell.follower
+    image = simulate_image_target(config, controller, cell.leader, q0, t, q_leader, meas,
+                                  r_dot, progress)
+    run = image.follower
+    clearance = None
+    if collision is not None:
+        clearance = np.full(t.size, np.nan)
+        clearance[rows] = clearance_function(collision, q_leader)(run.q_rad, rows)
+    return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
+                     meas.p_world_m[:-1], _angle_errors(follower, run.q_rad, p_true), q_leader,
+                     follower.speed_limit_rad_s, time.perf_counter() - started, clearance,
+                     follower_lower_rad=follower.lower_rad,
+                     follower_upper_rad=follower.upper_rad, follower_name=follower.name,
+                     image=image)

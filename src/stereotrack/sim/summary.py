@@ -50,6 +50,20 @@ class RunSummary:
     """The follower's loop ran on the compiled path."""
     warnings: tuple[str, ...] = ()
     """What the run did that a user should know: a collision, a joint held at its limit."""
+    target: str = "leader"
+    """Where the target came from: leader, vision or fused."""
+    image_max_error_deg_after_settle: float | None = None
+    image_rms_error_deg_after_settle: float | None = None
+    """The angle error the picture shows (the marker's direction against the view axis, at
+    each accepted capture after settling), beside the kinematic one above; None without
+    images."""
+    vision_frames: int = 0
+    vision_accepted: int = 0
+    """Captures, and those the estimator took."""
+    coasting_s: float = 0.0
+    holding_s: float = 0.0
+    """Time the estimate spent coasting on its motion model and holding (no position
+    measurement for longer than the estimator's limits)."""
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)

@@ -1,0 +1,113 @@
+"""The simulator's follower camera looking at the leader's marker: each capture rendered in
+both eyes (:class:`~stereotrack.vision.MarkerPairRenderer`), measured
+(:class:`~stereotrack.vision.MarkerMeasurer`) and turned into the world, with the instant its
+result reaches the estimator.
+
+Frames: world (the follower's base), the follower's camera (rig) frame T_world_camera = (x_c,
+R_c) at the capture, the leader's tool0 T_world_tool0 at the capture, the marker on it at
+T_tool0_marker (the cell file's ``[leader.marker]``). The marker's pose in the rig frame is
+
+    T_camera_marker = T_world_camera^-1 T_world_tool0 T_tool0_marker,
+
+and a measurement p_camera with covariance C_camera is, in the world,
+
+    p_world = x_c + R_c p_camera,    C_world = R_c C_camera R_c^T.
+
+The angle error as the picture shows it: the tracked point's direction in the rig frame
+against the view axis e3,
+
+    theta_image = atan2(|p_camera x e3|, p_camera . e3)
+
+(from the measured point: what a lab checking the picture sees; NaN when the frame is
+refused).
+
+Timing: the image is processed at its capture on simulated time (the follower's loop never
+waits for it, as a real cell runs it in its own thread or process); its result arrives
+``latency_s`` later, drawn uniformly from the given range per frame (seeded), so a slow frame
+can arrive after the next one. A covered marker (``covered``) is not drawn: the frame is
+refused as ``not_found``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from stereotrack.calibration.marker import MarkerSpec
+from stereotrack.errors import InvalidInputError
+from stereotrack.video.frame import VideoFrame
+from stereotrack.video.rig import CameraRig
+from stereotrack.vision import MarkerMeasurement, MarkerMeasurer, MarkerPairRenderer
+
+__all__ = ["MarkerCamera", "MarkerCapture"]
+
+
+class MarkerCapture(NamedTuple):
+    t_capture_s: float
+    t_arrival_s: float
+    measurement: MarkerMeasurement
+    p_world_m: np.ndarray
+    """(3,) NaN when refused."""
+    cov_world_m2: np.ndarray
+    """(3, 3) NaN when refused."""
+    image_error_rad: float
+    """theta_image of the module docstring (NaN when refused)."""
+
+
+def _pose(x: np.ndarray, R: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, x
+    return T
+
+
+class MarkerCamera:
+    """Captures of one rig looking at one marker (module docstring).
+
+    Args:
+        rig: the follower's camera.
+        marker: the marker on the leader's tool0.
+        p_marker_point_m: the tracked point in the marker frame.
+        latency_s: (shortest, longest) capture-to-result time.
+        corner_noise_px, intensity_noise: the renderer's defects.
+        sigma_px: the measurer's corner noise (its covariance's scale).
+        seed: the renderer's and the latency's generator.
+    """
+
+    def __init__(self, rig: CameraRig, marker: MarkerSpec, p_marker_point_m: np.ndarray,
+                 latency_s: tuple[float, float] = (0.04, 0.08), corner_noise_px: float = 0.3,
+                 intensity_noise: float = 2.0, sigma_px: float = 0.5, seed: int = 0) -> None:
+        lo, hi = (float(v) for v in latency_s)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
+            raise InvalidInputError("latency_s", "0 <= shortest <= longest, finite",
+                                    f"{latency_s}")
+        self.rig, self.marker, self.latency_s = rig, marker, (lo, hi)
+        self._renderer = MarkerPairRenderer(rig, marker, seed=seed)
+        self._measurer = MarkerMeasurer(rig, marker, p_marker_point_m, sigma_px=sigma_px)
+        self._rng = np.random.default_rng(seed + 1)
+        self._T_tool0_marker = marker.T_tool0_marker()
+        self._noise = (corner_noise_px, intensity_noise)
+        self._seq = 0
+
+    def capture(self, t_s: float, camera_pose_world: tuple[np.ndarray, np.ndarray],
+                tool0_pose_world: tuple[np.ndarray, np.ndarray],
+                covered: bool = False) -> MarkerCapture:
+        """The frame captured at t_s with the follower's camera and the leader's tool0 at
+        these poses ((x, R) in the world each)."""
+        x_c, R_c = camera_pose_world
+        T_camera_marker = (np.linalg.inv(_pose(x_c, R_c)) @ _pose(*tool0_pose_world)
+                           @ self._T_tool0_marker)
+        pair = self._renderer.render([] if covered else [T_camera_marker],
+                                     corner_noise_px=self._noise[0],
+                                     intensity_noise=self._noise[1])
+        self._seq += 1
+        m = self._measurer.measure(VideoFrame(self._seq, t_s, pair.eyes))
+        arrival = t_s + self._rng.uniform(*self.latency_s)
+        if not m.ok:
+            nan3 = np.full(3, np.nan)
+            return MarkerCapture(t_s, arrival, m, nan3, np.full((3, 3), np.nan), math.nan)
+        p = m.p_camera_m
+        theta = math.atan2(math.hypot(p[0], p[1]), p[2])
+        return MarkerCapture(t_s, arrival, m, x_c + R_c @ p, R_c @ m.cov_camera_m2 @ R_c.T,
+                             theta)
