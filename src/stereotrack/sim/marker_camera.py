@@ -91,14 +91,18 @@ class MarkerCamera:
         self._seq = 0
 
     def capture(self, t_s: float, camera_pose_world: tuple[np.ndarray, np.ndarray],
-                tool0_pose_world: tuple[np.ndarray, np.ndarray],
-                covered: bool = False) -> MarkerCapture:
+                tool0_pose_world: tuple[np.ndarray, np.ndarray], covered: bool = False,
+                decoys_world: tuple[np.ndarray, ...] = ()) -> MarkerCapture:
         """The frame captured at t_s with the follower's camera and the leader's tool0 at
-        these poses ((x, R) in the world each)."""
+        these poses ((x, R) in the world each); ``decoys_world``: more markers of the id in
+        the scene (4 x 4 world poses: a second tool marked alike)."""
         x_c, R_c = camera_pose_world
-        T_camera_marker = (np.linalg.inv(_pose(x_c, R_c)) @ _pose(*tool0_pose_world)
-                           @ self._T_tool0_marker)
-        pair = self._renderer.render([] if covered else [T_camera_marker],
+        T_camera_world = np.linalg.inv(_pose(x_c, R_c))
+        T_camera_marker = T_camera_world @ _pose(*tool0_pose_world) @ self._T_tool0_marker
+        poses = [T_camera_world @ np.asarray(T, dtype=float) for T in decoys_world]
+        if not covered:
+            poses.append(T_camera_marker)
+        pair = self._renderer.render(poses,
                                      corner_noise_px=self._noise[0],
                                      intensity_noise=self._noise[1])
         self._seq += 1

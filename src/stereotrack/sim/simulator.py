@@ -43,8 +43,8 @@ from stereotrack.controller import PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import LEVEL_ROLL_RAD, JointCentring, RollLock, StandOffBand
 from stereotrack.robot import Robot
-from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.base_error import BaseError
+from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.follower import FollowerRun, run_follower
 from stereotrack.sim.image_target_run import IMAGE_TARGETS, ImageRun, simulate_image_target
 from stereotrack.sim.leader_arm import leader_loop
