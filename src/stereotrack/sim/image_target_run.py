@@ -30,7 +30,12 @@ from typing import NamedTuple
 import numpy as np
 
 from stereotrack.controller import PointingController
-from stereotrack.estimation import FusedStatus, FusedTargetEstimator, FusionSettings
+from stereotrack.estimation import (
+    FusedStatus,
+    FusedTargetEstimator,
+    FusionSettings,
+    UpdateResult,
+)
 from stereotrack.robot import Robot
 from stereotrack.sim.base_error import BaseError
 from stereotrack.sim.follower import FollowerRun, run_follower_online
@@ -110,11 +115,11 @@ def run_image_target(
         cap = camera.capture(t, follower.camera_pose(q), leader.camera_pose(q_leader_rad[k]),
                              covered=covered(t))
         counts["frames"] += 1
-        image_error[k] = cap.image_error_rad
-        if cap.measurement.ok:
+        image_error[k] = cap.world.image_error_rad
+        if cap.world.measurement.ok:
             pending.append(cap)
         else:
-            reason = str(cap.measurement.rejected)
+            reason = str(cap.world.measurement.rejected)
             rejections[reason] = rejections.get(reason, 0) + 1
 
     def target_at(k: int, q: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -124,8 +129,9 @@ def run_image_target(
         due = sorted((c for c in pending if c.t_arrival_s <= t), key=lambda c: c.t_arrival_s)
         for c in due:
             pending.remove(c)
-            counts["accepted"] += est.update_vision(c.t_capture_s, c.p_world_m,
-                                                    c.cov_world_m2).value == "accepted"
+            w = c.world
+            counts["accepted"] += est.update_vision(w.t_capture_s, w.p_world_m,
+                                                    w.cov_world_m2) is UpdateResult.ACCEPTED
         if joints_b is not None:
             est.update_joints(float(joints.t_measured_s[k]), joints_b[k])
         if command_b is not None:

@@ -3,23 +3,14 @@ both eyes (:class:`~stereotrack.vision.MarkerPairRenderer`), measured
 (:class:`~stereotrack.vision.MarkerMeasurer`) and turned into the world, with the instant its
 result reaches the estimator.
 
-Frames: world (the follower's base), the follower's camera (rig) frame T_world_camera = (x_c,
-R_c) at the capture, the leader's tool0 T_world_tool0 at the capture, the marker on it at
-T_tool0_marker (the cell file's ``[leader.marker]``). The marker's pose in the rig frame is
+Frames: world (the follower's base), the follower's camera (rig) frame T_world_camera at the
+capture, the leader's tool0 T_world_tool0 at the capture, the marker on it at T_tool0_marker
+(the cell file's ``[leader.marker]``). The marker's pose in the rig frame is
 
-    T_camera_marker = T_world_camera^-1 T_world_tool0 T_tool0_marker,
+    T_camera_marker = T_world_camera^-1 T_world_tool0 T_tool0_marker;
 
-and a measurement p_camera with covariance C_camera is, in the world,
-
-    p_world = x_c + R_c p_camera,    C_world = R_c C_camera R_c^T.
-
-The angle error as the picture shows it: the tracked point's direction in the rig frame
-against the view axis e3,
-
-    theta_image = atan2(|p_camera x e3|, p_camera . e3)
-
-(from the measured point: what a lab checking the picture sees; NaN when the frame is
-refused).
+the measurement is turned into the world, and the picture's angle error taken, by
+:func:`stereotrack.vision.world_measurement.in_world`.
 
 Timing: the image is processed at its capture on simulated time (the follower's loop never
 waits for it, as a real cell runs it in its own thread or process); its result arrives
@@ -39,21 +30,16 @@ from stereotrack.calibration.marker import MarkerSpec
 from stereotrack.errors import InvalidInputError
 from stereotrack.video.frame import VideoFrame
 from stereotrack.video.rig import CameraRig
-from stereotrack.vision import MarkerMeasurement, MarkerMeasurer, MarkerPairRenderer
+from stereotrack.vision import MarkerMeasurer, MarkerPairRenderer
+from stereotrack.vision.world_measurement import WorldMarkerMeasurement, in_world
 
 __all__ = ["MarkerCamera", "MarkerCapture"]
 
 
 class MarkerCapture(NamedTuple):
-    t_capture_s: float
     t_arrival_s: float
-    measurement: MarkerMeasurement
-    p_world_m: np.ndarray
-    """(3,) NaN when refused."""
-    cov_world_m2: np.ndarray
-    """(3, 3) NaN when refused."""
-    image_error_rad: float
-    """theta_image of the module docstring (NaN when refused)."""
+    """When the result reaches the estimator."""
+    world: WorldMarkerMeasurement
 
 
 def _pose(x: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -107,11 +93,5 @@ class MarkerCamera:
                                      intensity_noise=self._noise[1])
         self._seq += 1
         m = self._measurer.measure(VideoFrame(self._seq, t_s, pair.eyes))
-        arrival = t_s + self._rng.uniform(*self.latency_s)
-        if not m.ok:
-            nan3 = np.full(3, np.nan)
-            return MarkerCapture(t_s, arrival, m, nan3, np.full((3, 3), np.nan), math.nan)
-        p = m.p_camera_m
-        theta = math.atan2(math.hypot(p[0], p[1]), p[2])
-        return MarkerCapture(t_s, arrival, m, x_c + R_c @ p, R_c @ m.cov_camera_m2 @ R_c.T,
-                             theta)
+        return MarkerCapture(t_s + self._rng.uniform(*self.latency_s),
+                             in_world(m, camera_pose_world))

@@ -1,6 +1,8 @@
 """The follower's camera measures its target: a marker seen by one or both eyes of the rig,
 the tracked point's position in the camera frame with its covariance
-(:mod:`stereotrack.vision.marker_measurement`), and the rendered truth it is checked against
+(:mod:`stereotrack.vision.marker_measurement`), in the world with the picture's angle error
+(:mod:`stereotrack.vision.world_measurement`), in its own thread off the control cycle
+(:mod:`stereotrack.vision.marker_worker`), and the rendered truth it is checked against
 (:mod:`stereotrack.vision.marker_render`)."""
 
 from stereotrack.vision.marker_measurement import (
@@ -10,12 +12,17 @@ from stereotrack.vision.marker_measurement import (
     tracked_point_in_marker_m,
 )
 from stereotrack.vision.marker_render import MarkerPairRenderer, RenderedPair
+from stereotrack.vision.marker_worker import MarkerWorker
+from stereotrack.vision.world_measurement import WorldMarkerMeasurement, in_world
 
 __all__ = [
     "REJECTIONS",
     "MarkerMeasurement",
     "MarkerMeasurer",
     "MarkerPairRenderer",
+    "MarkerWorker",
     "RenderedPair",
+    "WorldMarkerMeasurement",
+    "in_world",
     "tracked_point_in_marker_m",
 ]
