@@ -308,14 +308,13 @@ class FusedTargetEstimator:
         return post
 
     # -- prediction --------------------------------------------------------------------------
-    @property
-    def latest(self) -> _Post:
+    def _latest(self) -> _Post:
         return self._posts[-1] if self._posts else self._base
 
     def predict(self, t_s: float) -> FusedEstimate | None:
         """The target at t_s (module docstring); None before any position measurement.
         A t_s before the newest measurement predicts from it (h = 0)."""
-        post = self.latest
+        post = self._latest()
         if post.x is None or post.P is None:
             return None
         t = float(t_s)

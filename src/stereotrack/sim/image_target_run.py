@@ -46,6 +46,7 @@ __all__ = ["IMAGE_TARGETS", "STATUS_CODES", "ImageRun", "VISION_SNAP_PSD_M2_S7",
            "run_image_target"]
 
 IMAGE_TARGETS = ("vision", "fused")
+_TAKEN = (UpdateResult.ACCEPTED, UpdateResult.REACQUIRED)
 STATUS_CODES = {s: i for i, s in enumerate(FusedStatus)}
 """Integer code of each FusedStatus in ImageRun.estimate_status."""
 
@@ -131,7 +132,7 @@ def run_image_target(
             pending.remove(c)
             w = c.world
             counts["accepted"] += est.update_vision(w.t_capture_s, w.p_world_m,
-                                                    w.cov_world_m2) is UpdateResult.ACCEPTED
+                                                    w.cov_world_m2) in _TAKEN
         if joints_b is not None:
             est.update_joints(float(joints.t_measured_s[k]), joints_b[k])
         if command_b is not None:
