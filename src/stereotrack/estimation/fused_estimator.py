@@ -89,7 +89,10 @@ class FusionSettings:
 
     snap_psd_m2_s7: float = 1000.0
     joints_noise_m: float = 5e-4
-    command_noise_m_s: float = 0.02
+    command_noise_m_s: float = 0.05
+    """The commanded velocity's spread about the arm's actual one: tuned in the simulator's
+    closed loop (``--target fused``, tracking, seeds 0 and 1): max / RMS error 0.075 / 0.034
+    deg against 0.089 / 0.041 with 0.02 and 0.10 / 0.040 with 0.1."""
     base_prior_m: float = 0.05
     """Prior standard deviation of each component of dt."""
     base_prior_deg: float = 3.0

@@ -50,9 +50,11 @@ _TAKEN = (UpdateResult.ACCEPTED, UpdateResult.REACQUIRED)
 STATUS_CODES = {s: i for i, s in enumerate(FusedStatus)}
 """Integer code of each FusedStatus in ImageRun.estimate_status."""
 
-VISION_SNAP_PSD_M2_S7 = 30.0
-"""The filter's snap PSD on the images alone (28 Hz, 1-5 mm noise, 40-80 ms late): a lower
-bandwidth than on the joints (tests/test_estimation_fused.py)."""
+VISION_SNAP_PSD_M2_S7 = 300.0
+"""The filter's snap PSD on the images alone (every 36 ms, 40-80 ms late, 1-5 mm noise): tuned
+in this loop on the tracking scenario (seeds 0 and 1, 8 s): maximum / RMS error after the
+first second 0.31 / 0.11 deg, against 0.45 / 0.15 with 30, 0.36 / 0.12 with 100, 0.28 / 0.12
+with 1000 and 0.35 / 0.14 with 3000 (mean of the two seeds)."""
 
 
 class ImageRun(NamedTuple):
