@@ -137,7 +137,8 @@ class FusedEstimate(NamedTuple):
     p_world_m: np.ndarray
     v_world_m_s: np.ndarray
     position_cov_m2: np.ndarray
-    """(3, 3)."""
+    """(3, 3), propagated by the motion model up to ``model_horizon_s`` past the newest
+    measurement (not further: past it the estimate is an extrapolation the status flags)."""
     status: FusedStatus
     position_age_s: float
     """t_s minus the last accepted position measurement's time."""
