@@ -69,3 +69,25 @@ def test_bad_input() -> None:
     with pytest.raises(InvalidInputError):
         simulate(SimConfig(scenario="tracking", target="leader", duration_s=0.1,
                            leader_base_error=(float("nan"), 0.0)))
+
+
+def test_leader_data_cut_the_images_carry_the_fused_target() -> None:
+    """The leader's joints and commands cut from 1.0 s to 2.5 s: the fused estimate keeps
+    tracking on the images (no coasting), the error stays that of the images alone."""
+    r, s = _run(target="fused", duration_s=3.0, leader_data_cut_s=(1.0, 2.5))
+    assert s.coasting_s == 0.0 and s.holding_s == 0.0
+    deg = np.degrees(r.angle_error_rad)
+    assert deg[(r.t_s > 1.0) & (r.t_s < 2.5)].max() < 0.6
+
+
+def test_cli_json_keeps_its_names_for_each_target(capsys) -> None:
+    import json
+
+    from stereotrack.cli import main
+
+    assert main(["simulate", "--scenario", "tracking", "--target", "fused", "--duration-s",
+                 "1.5", "--leader-base-error", "20", "2", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["target"] == "fused" and d["max_error_deg_after_settle"] < 1.0
+    assert d["rms_error_deg_after_settle"] is not None
+    assert d["image_max_error_deg_after_settle"] is not None and d["vision_accepted"] > 0

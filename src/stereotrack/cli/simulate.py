@@ -55,6 +55,10 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--marker-covered", type=float, nargs=2, default=None,
                    metavar=("START_S", "END_S"),
                    help="vision, fused: the marker covered from START_S to END_S")
+    p.add_argument("--leader-data-cut", type=float, nargs=2, default=None,
+                   metavar=("START_S", "END_S"),
+                   help="fused: the leader's joints and commands cut from START_S to END_S "
+                   "(its link silent): the images alone carry the target")
     p.add_argument("--camera-hz", type=float, default=27.8,
                    help="vision, fused: the camera's frame rate (default 27.8: every third "
                    "12 ms cycle)")
@@ -85,6 +89,8 @@ def config_from_args(args: argparse.Namespace):  # noqa: ANN201
         avoid=args.avoid == "on",
         target=args.target, leader_base_error=tuple(args.leader_base_error),
         marker_covered_s=None if args.marker_covered is None else tuple(args.marker_covered),
+        leader_data_cut_s=(None if args.leader_data_cut is None
+                           else tuple(args.leader_data_cut)),
         camera_period_s=_camera_period_s(args.camera_hz),
         vision_latency_s=tuple(v / 1000.0 for v in args.vision_latency_ms),
         level_camera_gain_per_s=LEVEL_GAIN_PER_S if args.level_camera == "on" else 0.0,
@@ -181,7 +187,8 @@ def settings_of(args: argparse.Namespace) -> dict[str, object]:
     names = ("scenario", "task", "gain", "period_ms", "delay_ms", "noise_mm", "duration_s",
              "seed", "q0_deg", "target_m", "leader_speed", "estimator", "avoid", "level_camera",
              "robot", "camera_frame", "camera_link", "camera_xyz_rpy", "lock_joints", "target",
-             "leader_base_error", "marker_covered", "camera_hz", "vision_latency_ms")
+             "leader_base_error", "marker_covered", "leader_data_cut", "camera_hz",
+             "vision_latency_ms")
     out: dict[str, object] = {}
     for name in names:
         value = getattr(args, name, None)

@@ -10,7 +10,8 @@ k, at t_k:
    (:class:`~stereotrack.sim.marker_camera.MarkerCamera`); its result is due ``latency`` later;
 2. the results due by t_k go to the filter, in the order they arrive (not the order of
    capture), stamped with their capture;
-3. ``fused``: the leader's joints measurement of this cycle (the simulator's measurement model:
+3. ``fused``, unless the leader's link is cut (``leader_data_cut_s``): the leader's joints
+   measurement of this cycle (the simulator's measurement model:
    p(t_k - delay) + noise, stamped t_k - delay) on the believed base
    (:class:`~stereotrack.sim.base_error.BaseError`), and the commanded velocity r_dot(t_k)
    (the leader's reference motion, turned likewise);
@@ -91,14 +92,17 @@ def run_image_target(
     joints_noise_m: float,
     covered: Callable[[float], bool],
     progress: Callable[[int, int], None] | None = None,
+    leader_silent: Callable[[float], bool] = lambda t: False,
 ) -> ImageRun:
-    """The run of the module docstring over the K = len(t_s) - 1 cycles."""
+    """The run of the module docstring over the K = len(t_s) - 1 cycles; while
+    ``leader_silent(t_k)`` no joints and no command reach the filter (the leader's link
+    cut)."""
     K = t_s.size - 1
     fused = target == "fused"
-    settings = (FusionSettings(joints_noise_m=joints_noise_m,
+    stale_s = camera_period_s + camera.latency_s[1] + 0.03  # an image late, not missing
+    settings = (FusionSettings(joints_noise_m=joints_noise_m, stale_s=stale_s,
                                pivot_world_m=tuple(base.pivot_world_m)) if fused
-                else FusionSettings(snap_psd_m2_s7=VISION_SNAP_PSD_M2_S7,
-                                    stale_s=camera_period_s + camera.latency_s[1] + 0.03))
+                else FusionSettings(snap_psd_m2_s7=VISION_SNAP_PSD_M2_S7, stale_s=stale_s))
     est = FusedTargetEstimator(settings)
     every = max(int(round(camera_period_s / float(t_s[1] - t_s[0]))), 1)
     follower = controller.robot
@@ -135,9 +139,10 @@ def run_image_target(
             w = c.world
             counts["accepted"] += est.update_vision(w.t_capture_s, w.p_world_m,
                                                     w.cov_world_m2) in _TAKEN
-        if joints_b is not None:
+        silent = leader_silent(t)
+        if joints_b is not None and not silent:
             est.update_joints(float(joints.t_measured_s[k]), joints_b[k])
-        if command_b is not None:
+        if command_b is not None and not silent:
             est.update_command(t, command_b[k])
         e = est.predict(t)
         if e is None:
@@ -185,6 +190,8 @@ def simulate_image_target(config, controller: PointingController, leader: Robot,
     mm, deg = config.leader_base_error
     base = BaseError(mm * 1e-3, deg, leader.T_world_base[:3, 3])
     lo, hi = config.marker_covered_s if config.marker_covered_s is not None else (0.0, 0.0)
+    c0, c1 = config.leader_data_cut_s if config.leader_data_cut_s is not None else (0.0, 0.0)
     return run_image_target(config.target, controller, leader, q0_rad, t_s, q_leader_rad,
                             joints, r_dot_world_m_s, camera, base, config.camera_period_s,
-                            max(config.noise_m, 1e-4), lambda t: lo <= t < hi, progress)
+                            max(config.noise_m, 1e-4), lambda t: lo <= t < hi, progress,
+                            leader_silent=lambda t: c0 <= t < c1)

@@ -64,6 +64,9 @@ class SimConfig:
     vision_latency_s: tuple[float, float] = (0.04, 0.08)
     marker_covered_s: tuple[float, float] | None = None
     """(start, end): the marker covered in this time span."""
+    leader_data_cut_s: tuple[float, float] | None = None
+    """(start, end): fused: no joints and no command from the leader in this span (its link
+    cut); the images alone carry the target."""
 
     def __post_init__(self) -> None:
         scenario_defaults(self.scenario)
