@@ -7,7 +7,8 @@ late). Per target: the pointing error after the first second against the true po
 RMS, deg) and as the picture shows it (the marker's direction against the view axis). Then
 the same with the leader's base believed 20 mm / 2 deg off (``--leader-base-error 20 2``), and
 the marker covered for 1 s mid-run: the error during the gap and the time from the cover's
-end to the estimate tracking the images again.
+end to the estimate tracking the images again; and the leader's joints and commands cut for
+5 s (the images alone carry the fused estimate).
 
 The figures come from simulated time and do not depend on the machine; the wall time and the
 load average (``os.getloadavg``, before and after) say what the run cost.
@@ -77,6 +78,14 @@ def main() -> None:
     mid = round(0.5 * a.duration_s)
     for target in ("vision", "fused"):
         covered(f"{target}, marker covered {mid}-{mid + 1} s", float(mid), target=target, **kw)
+    c0 = round(0.25 * a.duration_s)
+    r = simulate(SimConfig(**{**REPORT, **kw}, target="fused",
+                           leader_data_cut_s=(float(c0), c0 + 5.0)))
+    deg = np.degrees(r.angle_error_rad)
+    cut = (r.t_s >= c0) & (r.t_s < c0 + 5.0)
+    print(f"{f'fused, leader data cut {c0}-{c0 + 5} s':34s} cut max {deg[cut].max():.4f} rms "
+          f"{np.sqrt(np.mean(deg[cut] ** 2)):.4f} deg; coasting "
+          f"{summarize(r).coasting_s:.3f} s", flush=True)
     print(f"load after {os.getloadavg()}")
 
 
