@@ -4,8 +4,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 # The extras the guides' commands use (README.md, docs/*.md; tests/test_makefile_extras.py checks
 # it). Add `bench` (pink, mink, MuJoCo) for the peer rows of `stereotrack bench` and report
-# section 8: make demo EXTRAS=test,view,teleop,record,calibrate,remote,video,surface,bench
-EXTRAS ?= test,view,teleop,record,calibrate,remote,video,surface
+# section 8: make demo EXTRAS=test,view,teleop,record,calibrate,remote,video,surface,study,bench
+EXTRAS ?= test,view,teleop,record,calibrate,remote,video,surface,study
 comma := ,
 STAMP := $(VENV)/.installed-$(subst $(comma),-,$(EXTRAS))
 
@@ -20,9 +20,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/stereotrack demo --out out
 
+# two workers (pytest-xdist), each test file on one of them: the suite in about half the time
+# on two cores; a file's tests share its fixtures. `pytest tests/FILE.py` runs one file alone.
 test: $(STAMP)
 	$(PY) -m ruff check src tests
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests

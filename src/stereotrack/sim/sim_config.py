@@ -53,6 +53,11 @@ class SimConfig:
     world up is image up), for runs a person watches; 0 leaves the roll free (the paper)."""
     avoid: bool = False
     """Collision avoidance (stereotrack.collision.SafePointingController) on the follower."""
+    leader_q0_deg: tuple[float, ...] | None = None
+    """The leader's start joints (None: LEADER_HOME_DEG, KUKA's start pose)."""
+    leader_box_half_m: tuple[float, float, float] | None = None
+    """Tracking: the operator motion's box about the leader's start point (None: the motion's
+    default, +- (0.3, 0.5, 0.3) m)."""
     target: str = "leader"
     """Where the target comes from: "leader" (the leader's measured point through
     ``estimator``), "vision" (the follower's camera alone) or "fused" (both and the commanded
@@ -90,6 +95,10 @@ class SimConfig:
             raise InvalidInputError("period (--period-ms)",
                                     f"{lo * 1e3:g} to {hi * 1e3:g} ms",
                                     f"{self.period_s * 1e3:g} ms")
+        box = self.leader_box_half_m
+        if box is not None and not (len(box) == 3 and all(math.isfinite(v) and v > 0
+                                                            for v in box)):
+            raise InvalidInputError("leader_box_half_m", "3 finite half-sides > 0 m", f"{box}")
         if self.duration_s is not None and not (math.isfinite(self.duration_s)
                                                 and 0 < self.duration_s <= 3600):
             raise InvalidInputError("duration_s", "a duration in (0, 3600] s", f"{self.duration_s}")

@@ -215,10 +215,11 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     measurement = MeasurementModel(config.delay_s, config.noise_m, config.seed)
     if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
-        q_home = np.radians(LEADER_HOME_DEG)
+        q_home = np.radians(LEADER_HOME_DEG if config.leader_q0_deg is None
+                            else np.asarray(config.leader_q0_deg, dtype=float))
         r0 = leader.camera_pose(q_home)[0]
-        r, r_dot = leader_motion(config.scenario, r0, config.seed,
-                                 config.leader_speed_m_s).sample(t)
+        r, r_dot = leader_motion(config.scenario, r0, config.seed, config.leader_speed_m_s,
+                                 config.leader_box_half_m).sample(t)
         r_dot_ref = r_dot
         ahead = LeaderAhead(worker, leader_loop(leader, q_home, t, r, r_dot), t,
                             measurement if defaults.target_m is None else None)
@@ -263,7 +264,7 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
             ahead.ready(1)
         q0 = align(controller, q0, p_true[0])
     try:  # capsules exist for the KR 16-2's links; another arm has no clearance without avoid
-        collision = cell_collision_model(follower, cell.leader)
+        collision = cell_collision_model(follower, cell.leader, cell.collision)
     except UnknownNameError:
         if config.avoid:
             raise
