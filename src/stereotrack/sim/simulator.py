@@ -14,6 +14,12 @@ The pipeline of one run (all times t_k = k T, k = 0..K):
    then the angle error against the true p and the clearance to the leader and the cell
    (:mod:`stereotrack.collision.clearance`, with avoidance or without).
 
+With ``target`` vision or fused the target comes from the follower's own camera (with the
+leader's joints and commanded motion for fused): what it sees depends on where the follower
+points it, so that run goes cycle by cycle (:mod:`stereotrack.sim.image_target_run`). With
+``leader_base_error`` the leader's measured point is the one its joints give on the believed
+base (:mod:`stereotrack.sim.base_error`).
+
 Steps 1-3 do not depend on the follower: with the ``none`` and ``exact`` estimates a second
 thread computes them a block of samples ahead of the follower loop, and the clearance behind it
 (:mod:`stereotrack.sim.pipeline`, the same numbers); the Kalman estimate takes the whole run
@@ -27,8 +33,6 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
@@ -43,10 +47,12 @@ from stereotrack.controller import PointingController
 from stereotrack.errors import InvalidInputError, TargetAtCameraError, UnknownNameError
 from stereotrack.objectives import LEVEL_ROLL_RAD, JointCentring, RollLock, StandOffBand
 from stereotrack.robot import Robot
+from stereotrack.sim.base_error import BaseError
 from stereotrack.sim.cell import LEADER_HOME_DEG, Cell, paper_cell
 from stereotrack.sim.follower import FollowerRun, run_follower
+from stereotrack.sim.image_target_run import IMAGE_TARGETS, simulate_image_target
 from stereotrack.sim.leader_arm import leader_loop
-from stereotrack.sim.measurement import MeasurementModel
+from stereotrack.sim.measurement import MeasurementModel, Measurements
 from stereotrack.sim.pipeline import ClearanceBehind, LeaderAhead, Streams
 from stereotrack.sim.run_summary import summarize
 from stereotrack.sim.scenarios import (
@@ -55,6 +61,7 @@ from stereotrack.sim.scenarios import (
     leader_motion,
     scenario_defaults,
 )
+from stereotrack.sim.sim_config import SimConfig, SimResult
 from stereotrack.sim.start import check_within_reach, default_q0_deg
 from stereotrack.sim.target_estimates import ESTIMATORS, STREAMED_ESTIMATORS
 from stereotrack.tasks import make_task
@@ -78,105 +85,7 @@ CLEARANCE_SAMPLE_S = 0.02
 MIN_START_DISTANCE_M = 1e-3
 """A static target closer than this to the start camera position is refused."""
 
-PERIOD_RANGE_S = (5e-4, 0.1)
-"""Control periods that can be meant: 0.5 ms (faster than any robot interface) to 100 ms (a
-period of 0.004 is 4 microseconds: milliseconds typed as seconds, or the reverse)."""
-
 log = logging.getLogger(__name__)
-
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """One run's settings. None means the scenario's default."""
-
-    scenario: str = "approach"
-    task: str = "stereographic"
-    gain_per_s: float = 4.0
-    period_s: float = 0.012
-    delay_s: float = 0.0
-    noise_m: float = 0.0
-    duration_s: float | None = None
-    seed: int = 0
-    q0_deg: tuple[float, ...] | None = None
-    target_m: tuple[float, float, float] | None = None
-    estimator: str = "none"
-    leader_speed_m_s: float = 0.5
-    joint_centring_gain_per_s: float = 0.2
-    stand_off_m: tuple[float, float] | None = (0.6, 4.0)
-    speed_limit_fraction: float = 1.0
-    joint_weights: tuple[float, ...] | None = None
-    extra_objectives: tuple = field(default=())
-    level_camera_gain_per_s: float = 0.0
-    """> 0: the null-space roll lock toward a level picture (RollLock(gain, LEVEL_ROLL_RAD):
-    world up is image up), for runs a person watches; 0 leaves the roll free (the paper)."""
-    avoid: bool = False
-    """Collision avoidance (stereotrack.collision.SafePointingController) on the follower."""
-    leader_q0_deg: tuple[float, ...] | None = None
-    """The leader's start joints (None: LEADER_HOME_DEG, KUKA's start pose)."""
-    leader_box_half_m: tuple[float, float, float] | None = None
-    """Tracking: the operator motion's box about the leader's start point (None: the motion's
-    default, +- (0.3, 0.5, 0.3) m)."""
-
-    def __post_init__(self) -> None:
-        scenario_defaults(self.scenario)
-        make_task(self.task)
-        if self.estimator not in ESTIMATORS:
-            raise UnknownNameError("estimator", self.estimator, list(ESTIMATORS))
-        if not (math.isfinite(self.level_camera_gain_per_s)
-                and self.level_camera_gain_per_s >= 0):
-            raise InvalidInputError("level_camera_gain_per_s", "a finite value >= 0",
-                                    f"{self.level_camera_gain_per_s}")
-        for name in ("gain_per_s", "period_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidInputError(name, "a finite value > 0", f"{v}")
-        lo, hi = PERIOD_RANGE_S
-        if not lo <= self.period_s <= hi:
-            raise InvalidInputError("period (--period-ms)",
-                                    f"{lo * 1e3:g} to {hi * 1e3:g} ms",
-                                    f"{self.period_s * 1e3:g} ms")
-        box = self.leader_box_half_m
-        if box is not None and not (len(box) == 3 and all(math.isfinite(v) and v > 0
-                                                            for v in box)):
-            raise InvalidInputError("leader_box_half_m", "3 finite half-sides > 0 m", f"{box}")
-        if self.duration_s is not None and not (math.isfinite(self.duration_s)
-                                                and 0 < self.duration_s <= 3600):
-            raise InvalidInputError("duration_s", "a duration in (0, 3600] s", f"{self.duration_s}")
-
-
-class SimResult(NamedTuple):
-    config: SimConfig
-    t_s: np.ndarray
-    """(K+1,) sample times."""
-    q_rad: np.ndarray
-    """(K+1, n) follower joints."""
-    q_dot_rad_s: np.ndarray
-    """(K, n) commanded speeds."""
-    error: np.ndarray
-    """(K, m) task error seen by the controller."""
-    status: np.ndarray
-    """(K,) controller status codes (see sim.follower.STATUS_CODES)."""
-    p_world_m: np.ndarray
-    """(K+1, 3) true target."""
-    p_measured_world_m: np.ndarray
-    """(K, 3) measured target."""
-    angle_error_rad: np.ndarray
-    """(K+1,) angle between view axis and true line of sight."""
-    q_leader_rad: np.ndarray | None
-    """(K+1, n) leader joints, None when the leader is not simulated (it rests at home)."""
-    speed_limit_rad_s: np.ndarray
-    wall_time_s: float
-    clearance_m: np.ndarray | None = None
-    """(K+1,) smallest follower-to-leader-or-cell distance (stereotrack.collision.clearance):
-    every cycle with avoidance on or in the crossing scenario, else every CLEARANCE_SAMPLE_S
-    (nan between samples)."""
-    compiled: bool = False
-    """The follower's loop ran on the compiled path (stereotrack.fast)."""
-    follower_lower_rad: np.ndarray | None = None
-    follower_upper_rad: np.ndarray | None = None
-    """The follower's joint range (for the summary's joint-limit warning)."""
-    follower_name: str = ""
 
 
 def make_controller(robot: Robot, config: SimConfig) -> PointingController:
@@ -301,6 +210,8 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     follower = cell.follower
     q_leader = None
     ahead = None
+    r_dot_ref = None
+    images = config.target in IMAGE_TARGETS
     measurement = MeasurementModel(config.delay_s, config.noise_m, config.seed)
     if defaults.uses_leader_arm and (config.target_m is None or defaults.target_m is not None):
         leader = cell.leader
@@ -309,10 +220,12 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         r0 = leader.camera_pose(q_home)[0]
         r, r_dot = leader_motion(config.scenario, r0, config.seed, config.leader_speed_m_s,
                                  config.leader_box_half_m).sample(t)
+        r_dot_ref = r_dot
         ahead = LeaderAhead(worker, leader_loop(leader, q_home, t, r, r_dot), t,
                             measurement if defaults.target_m is None else None)
         p_true, v_true, q_leader = ahead.p_world_m, ahead.v_world_m_s, ahead.q_rad
-        if config.estimator not in STREAMED_ESTIMATORS:
+        if config.estimator not in STREAMED_ESTIMATORS or images or any(
+                config.leader_base_error):
             ahead.ready()
     if q_leader is None or defaults.target_m is not None:
         target = config.target_m if config.target_m is not None else (
@@ -330,8 +243,16 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
         meas = ahead.measurements
     else:
         meas = measurement.measure(t, p_true)
+    if images and (q_leader is None or defaults.target_m is not None):
+        raise InvalidInputError("target", "the leader's point (the approach or tracking "
+                                "scenario) for vision or fused", f"{config.scenario}")
+    if any(config.leader_base_error) and not images and q_leader is not None:
+        mm, deg = config.leader_base_error
+        base = BaseError(mm * 1e-3, deg, cell.leader.T_world_base[:3, 3])
+        meas = Measurements(base.believed_points(meas.p_world_m), meas.t_measured_s)
     # none and exact pass the arrays through, still filling in; kalman waited for them above
-    p_ctrl, v_ctrl = ESTIMATORS[config.estimator](t, meas, p_true, v_true, config)
+    p_ctrl, v_ctrl = (ESTIMATORS["none"] if images else ESTIMATORS[config.estimator])(
+        t, meas, p_true, v_true, config)
 
     def all_rows() -> None:
         if ahead is not None:
@@ -364,6 +285,9 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
     rows = np.arange(0, K + 1, stride)
     if rows[-1] != K:
         rows = np.append(rows, K)
+    if images:
+        return _image_result(config, cell, controller, q0, t, q_leader, meas, r_dot_ref,
+                             p_true, collision, rows, started, progress)
     if config.avoid and controller.compiled:  # the compiled safe loop (tested equal)
         from stereotrack.fast.sim_loop import run_safe_follower_fast
 
@@ -422,3 +346,27 @@ def _run(config: SimConfig, cell: Cell, defaults: ScenarioDefaults, K: int, t: n
 
 def _streams(ahead: LeaderAhead | None, behind: ClearanceBehind | None) -> Streams | None:
     return None if ahead is None else Streams(ahead, behind)
+
+
+def _image_result(config: SimConfig, cell: Cell, controller: PointingController, q0: np.ndarray,
+                  t: np.ndarray, q_leader: np.ndarray, meas: Measurements,
+                  r_dot: np.ndarray | None, p_true: np.ndarray,
+                  collision: CollisionModel | None, rows: np.ndarray, started: float,
+                  progress: Callable[[int, int], None] | None) -> SimResult:
+    """The run with the target from the camera (:mod:`stereotrack.sim.image_target_run`)."""
+    if config.avoid:
+        raise InvalidInputError("avoid", f"off with target {config.target}", "on")
+    follower = cell.follower
+    image = simulate_image_target(config, controller, cell.leader, q0, t, q_leader, meas,
+                                  r_dot, progress)
+    run = image.follower
+    clearance = None
+    if collision is not None:
+        clearance = np.full(t.size, np.nan)
+        clearance[rows] = clearance_function(collision, q_leader)(run.q_rad, rows)
+    return SimResult(config, t, run.q_rad, run.q_dot_rad_s, run.error, run.status, p_true,
+                     meas.p_world_m[:-1], _angle_errors(follower, run.q_rad, p_true), q_leader,
+                     follower.speed_limit_rad_s, time.perf_counter() - started, clearance,
+                     follower_lower_rad=follower.lower_rad,
+                     follower_upper_rad=follower.upper_rad, follower_name=follower.name,
+                     image=image)
