@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from stereotrack.video.encoder import H264Encoder
+from stereotrack.video.frame_loss import unpresented_share
 from stereotrack.video.rate_control import VideoFeedback, VideoRateControl
 from stereotrack.video.rtc_setup import (
     aiortc_module,
@@ -327,20 +328,13 @@ class VideoSender:
                 for v in self.viewers.values():
                     v.key_wanted = True
 
-    def _frame_loss(self, now: float, window_s: float = 2.0, wait_s: float = 0.8
-                    ) -> float | None:
-        """The share of the frames sent with a capture time in [now - wait - window, now -
-        wait] that the worst viewer has not presented (None: fewer than 10 sent): a frame that
-        came late past ``wait_s`` counts as lost too (a full link's queue)."""
-        lo, hi = now - wait_s - window_s, now - wait_s
-        sent = sum(1 for t in list(self._sent_capture) if lo <= t <= hi)
-        if sent < 10 or not self.viewers:
+    def _frame_loss(self, now: float) -> float | None:
+        """The worst viewer's share of the frames sent that it has not presented
+        (:func:`~stereotrack.video.frame_loss.unpresented_share`)."""
+        if not self.viewers:
             return None
-        worst = 0.0
-        for v in list(self.viewers.values()):
-            shown = sum(1 for t, lat in list(v.latencies) if lo <= t - lat <= hi)
-            worst = max(worst, 1.0 - min(1.0, shown / sent))
-        return worst
+        return unpresented_share(list(self._sent_capture), [
+            [t - lat for t, lat in list(v.latencies)] for v in list(self.viewers.values())], now)
 
     # -- the capture thread ------------------------------------------------------------------
     def _capture(self) -> None:
