@@ -230,7 +230,8 @@ class VideoRateControl:
         a_queue = congested and queued and self._queued_before and loss <= self.loss_high
         self._queued_before = queued
         clean = loss < self.loss_low and (q is None or q < self.queue_s / 2)
-        why = (f"loss {loss:.0%}" if loss > self.loss_high else
+        why = (f"loss {loss:.0%} ({'frames unshown' if loss > random_loss else 'report'})"
+               if loss > self.loss_high else
                f"queue {1e3 * (q or 0.0):.0f} ms" if congested else "clean")
         target = self.bitrate_bps
         if congested:
