@@ -21,10 +21,13 @@ demo: $(STAMP)
 	$(VENV)/bin/stereotrack demo --out out
 
 # two workers (pytest-xdist), each test file on one of them: the suite in about half the time
-# on two cores; a file's tests share its fixtures. `pytest tests/FILE.py` runs one file alone.
+# on two cores; a file's tests share its fixtures. Then the tests marked `alone`, by themselves
+# (the short soak: its recorder's writer runs SCHED_IDLE and starves while both cores are busy).
+# `pytest tests/FILE.py` runs one file alone.
 test: $(STAMP)
 	$(PY) -m ruff check src tests
-	$(PY) -m pytest -n 2 --dist loadfile
+	$(PY) -m pytest -n 2 --dist loadfile -m "not alone"
+	$(PY) -m pytest -m alone
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests

@@ -49,7 +49,8 @@ SHORT_KINDS = tuple(k for k in FAULT_KINDS if k != "link_cut_10s")
 """The 10 s cut is the 2 s cut's mechanism, ten seconds longer: the command's runs have it."""
 
 
-@needs_remote
+@pytest.mark.alone  # make test runs it by itself: on two busy cores its SCHED_IDLE writer
+@needs_remote     # wrote nothing in 20 s (a 0-byte piece when killed)
 def test_a_short_soak_survives_each_fault_once(tmp_path):
     from stereotrack.cell import load_cell_file
     from stereotrack.soak import run_soak
@@ -57,7 +58,8 @@ def test_a_short_soak_survives_each_fault_once(tmp_path):
     d = run_soak(load_cell_file(None), 20.0, tmp_path, seed=1, kinds=SHORT_KINDS).to_dict()
     context = {k: d[k] for k in ("failures", "each_fault", "controllers_stopped_on_their_own")}
     assert d["faults"] == dict.fromkeys(SHORT_KINDS, 1), context
-    assert d["survived"] == d["faults"], context
+    # each failure's cause in full (a dict in the message is cut short)
+    assert d["survived"] == d["faults"], "\n".join(d["failures"]) or context
     assert d["commands_beyond_limits"] == 0, context
     dm = d["dead_man"]
     # the cut and the station's restart stop the leader, each within its bound
