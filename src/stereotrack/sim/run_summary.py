@@ -18,7 +18,7 @@ from stereotrack.sim.summary import (
 )
 
 if TYPE_CHECKING:
-    from stereotrack.sim.simulator import SimResult
+    from stereotrack.sim.sim_config import SimResult
 
 __all__ = ["summarize"]
 
