@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from recording_loop import run_cell_in_process
 
+from stereotrack.errors import InvalidInputError
 from stereotrack.recording import Recorder, RecorderOptions, SharedRing
 from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.taps import LeaderTap
@@ -86,6 +87,35 @@ def test_a_filling_ring_takes_the_writer_out_of_sched_idle(tmp_path):
     assert rec.report.counts["/leader/cycle"] == 12 and rec.report.dropped["leader"] == 0
 
 
+@linux
+def test_a_large_ring_raises_the_writer_at_its_catch_up_rows_not_at_half(tmp_path):
+    """A ring of 4096 rows with catch_up_rows 20: the push that finds 20 rows undrained takes
+    the writer out of SCHED_IDLE (a recording lags its run by catch_up_rows at most, not by
+    half its ring: 130 s of a 4 ms cycle at the default capacity)."""
+    options = RecorderOptions(capacity=4096, poll_s=3.0, catch_up_rows=20)
+    with Recorder(tmp_path / "rows.mcap", options=options) as rec:
+        rec._stream("leader", SimpleNamespace(n_joints=6, model=None,
+                                              T_world_base=np.eye(4)), target=False)
+        rec.start()
+        pid = rec.writer_pid
+        tap = LeaderTap(rec._rings["leader"], CycleLayout(6))
+        for k in range(19):
+            tap(RobDatagram(k, (0.0,) * 6, delay=0), 0.004 * k, 50_000, None)
+        assert os.sched_getscheduler(pid) == os.SCHED_IDLE or rec._rings["leader"].fill < 19
+        for k in range(19, 21):
+            tap(RobDatagram(k, (0.0,) * 6, delay=0), 0.004 * k, 50_000, None)
+        assert os.sched_getscheduler(pid) == os.SCHED_OTHER or rec._rings["leader"].fill < 20
+        assert _policy_becomes(pid, os.SCHED_IDLE)  # drained to an eighth: back to idle
+    assert "left it 1 time(s) to catch up" in rec.report.placement
+    assert rec.report.counts["/leader/cycle"] == 21
+
+
+def test_catch_up_rows_must_be_a_whole_number():
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(InvalidInputError, match="catch_up_rows"):
+            RecorderOptions(catch_up_rows=bad)
+
+
 def test_unavailable_settings_warn_and_leave_the_writer_as_it_was(monkeypatch, caplog):
     """No SCHED_IDLE on the platform, no CPU besides the server's, a refused affinity: a
     warning each, and the placement says what holds (run in this process with the system
@@ -102,7 +132,7 @@ def test_unavailable_settings_warn_and_leave_the_writer_as_it_was(monkeypatch, c
     assert p.cpus is None and p.policy == "ordinary" and p.describe() == "nice 10"
     assert "no CPU besides the server's CPU 3" in caplog.text
     assert "SCHED_IDLE is not available" in caplog.text
-    p.fill(0.99, 0.5)  # nothing to leave
+    p.fill(8.0)  # nothing to leave
     assert p.catch_ups == 0 and raise_writer(os.getpid()) is False
 
     def refuse(pid, c):

@@ -46,7 +46,7 @@ from stereotrack.recording.cycle_record import CycleLayout
 from stereotrack.recording.pieces import check_target, is_folder
 from stereotrack.recording.ring import SharedRing
 from stereotrack.recording.taps import LOG_ROW_BYTES, LeaderTap, RingLogHandler, SessionTap
-from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport
+from stereotrack.recording.writer import RecorderOptions, StreamSpec, WriterReport, catch_up_rows
 from stereotrack.recording.writer_placement import raise_writer
 from stereotrack.recording.writer_process import writer_main
 from stereotrack.stopping import end_worker, start_worker
@@ -139,7 +139,7 @@ class Recorder:
             raise StereotrackError(f"the recorder already has a {role} stream")
         layout = CycleLayout(robot.n_joints)
         ring = SharedRing(self.options.capacity, layout.width, "f8")
-        ring.watch(int(self.options.capacity * self.options.catch_up_fill), self._raise_writer)
+        ring.watch(catch_up_rows(self.options, self.options.capacity), self._raise_writer)
         self._rings[role] = ring
         fid = getattr(robot, "_frame_id", None)
         camera = None if fid is None else str(robot.model.frames[fid].name)

@@ -38,7 +38,8 @@ from stereotrack.recording.taps import decode_log_row
 from stereotrack.recording.transforms import LinkTransforms, time_fields
 from stereotrack.recording.video_writer import VideoWriter
 
-__all__ = ["RecorderOptions", "RecordingWriter", "StreamSpec", "WriterReport"]
+__all__ = ["RecorderOptions", "RecordingWriter", "StreamSpec", "WriterReport",
+           "catch_up_rows"]
 
 log = logging.getLogger(__name__)
 
@@ -68,8 +69,10 @@ class RecorderOptions:
     """Run the writer under SCHED_IDLE (Linux; :mod:`stereotrack.recording.writer_placement`)."""
     server_cpu: int | None = None
     """The CPU the server is pinned to: the writer runs on the others (None: not pinned)."""
-    catch_up_fill: float = 0.5
-    """A ring this full (fraction): the writer leaves SCHED_IDLE until it has caught up."""
+    catch_up_rows: int = 500
+    """A ring this many rows behind (2 s of a 4 ms cycle; at most half the ring): the writer
+    leaves SCHED_IDLE until it has caught up (:mod:`stereotrack.recording.writer_placement`),
+    so that a recording lags its run by a few seconds at most, even on a busy machine."""
     alternate_cycles: int = 0
     """Record only every other block of this many follower cycles (0: every cycle; a
     benchmark's setting: :mod:`stereotrack.recording.alternation`)."""
@@ -88,9 +91,9 @@ class RecorderOptions:
             raise InvalidInputError("capacity", "an integer >= 16 rows", repr(self.capacity))
         if not (math.isfinite(self.poll_s) and 0.001 <= self.poll_s <= 5.0):
             raise InvalidInputError("poll_s", "a time in [0.001, 5] s", f"{self.poll_s}")
-        if not (math.isfinite(self.catch_up_fill) and 0.0 < self.catch_up_fill < 1.0):
-            raise InvalidInputError("catch_up_fill", "a fraction in (0, 1)",
-                                    f"{self.catch_up_fill}")
+        n = self.catch_up_rows
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise InvalidInputError("catch_up_rows", "a whole number of rows >= 1", repr(n))
         for name, flag in (("split_s", "--record-split-s"), ("split_mb", "--record-split-mb")):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)
@@ -100,6 +103,12 @@ class RecorderOptions:
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise InvalidInputError("--record-alternate", "a whole number of cycles >= 0 "
                                     "(0: record every cycle)", repr(n))
+
+
+def catch_up_rows(options: RecorderOptions, capacity: int) -> int:
+    """The rows behind at which a ring of ``capacity`` takes the writer out of SCHED_IDLE:
+    ``options.catch_up_rows``, at most half the ring."""
+    return max(1, min(options.catch_up_rows, capacity // 2))
 
 
 class StreamSpec(NamedTuple):
@@ -252,10 +261,12 @@ class RecordingWriter:
         self.sink.write("/recorder/status", self.t_ns(t_s), {
             "t_s": t_s, "dropped": dropped, "dropped_total": sum(dropped.values())})
 
-    def fullest(self) -> float:
-        """The fullest ring's fill now (0..1)."""
+    def behind(self) -> float:
+        """How far the writer is behind now: the largest of each ring's undrained rows over
+        its catch-up threshold (:func:`catch_up_rows`; 1: at the threshold)."""
         rings = [*self.rings.values(), *(() if self.log_ring is None else (self.log_ring,))]
-        return max((r.fill / r.capacity for r in rings), default=0.0)
+        return max((r.fill / catch_up_rows(self.options, r.capacity) for r in rings),
+                   default=0.0)
 
     def dropped(self) -> dict[str, int]:
         out = {role: ring.dropped for role, ring in self.rings.items()}

@@ -6,13 +6,17 @@
   it catches up;
 * CPUs: when the server runs pinned to a CPU (``--cpu N``: ``ServerOptions.cpu``), the writer is
   pinned to all the other CPUs it may use (none left: it stays where it is, with a warning);
-* catching up: on a machine kept busy by other work, ``SCHED_IDLE`` can starve the writer.
-  When a ring is over ``catch_up_fill`` full (default half: 130 s of a 4 ms cycle) the writer
-  returns to ``SCHED_OTHER`` at its nice value until its rings are drained; a starved writer
-  cannot notice, so the ring's producer does it (:func:`raise_writer`, one system call when the
-  ring crosses that fill: :meth:`~stereotrack.recording.ring.SharedRing.watch`). At the end of
-  the run the recorder raises it for good, to finish the file promptly. A ring never blocks
-  the loop either way: a full ring drops and counts (:mod:`stereotrack.recording.ring`).
+* catching up: on a machine kept busy by other work, ``SCHED_IDLE`` can starve the writer
+  (measured: with both cores busy, nothing written in 19 s). When a ring is
+  ``RecorderOptions.catch_up_rows`` behind (500: 2 s of a 4 ms cycle; at most half the ring)
+  the writer returns to ``SCHED_OTHER`` at its nice value until it has drained to an eighth of
+  that, then goes back to ``SCHED_IDLE``: a recording lags its run by about 2 s at most, so a
+  writer killed or a PC losing power loses no more. A starved writer cannot notice, so the
+  ring's producer does it (:func:`raise_writer`, one system call when the ring falls that far
+  behind: :meth:`~stereotrack.recording.ring.SharedRing.watch`). The first catch-up is a
+  warning, the others are counted (:meth:`WriterPlacement.describe`). At the end of the run
+  the recorder raises it for good, to finish the file promptly. A ring never blocks the loop
+  either way: a full ring drops and counts (:mod:`stereotrack.recording.ring`).
 
 Where a setting is not available (not Linux, not permitted) it logs a warning and the writer
 runs as before; :attr:`WriterPlacement.policy` and :attr:`WriterPlacement.cpus` say what holds.
@@ -45,7 +49,8 @@ class WriterPlacement:
         self._finished = False
 
     def apply(self) -> None:
-        """In the writer process, before it opens the file: nice, CPUs, then SCHED_IDLE."""
+        """In the writer process, once its file's header is written: nice, CPUs, then
+        SCHED_IDLE."""
         try:
             os.nice(self.nice)
         except OSError as exc:
@@ -77,31 +82,33 @@ class WriterPlacement:
         self.policy = "idle" if idle else "ordinary"
         return True
 
-    def fill(self, fraction: float, catch_up_fill: float) -> None:
-        """The rings' fullest fill (0..1) now: out of SCHED_IDLE above ``catch_up_fill`` (by
-        the writer itself, or already by the recorder: :func:`raise_writer`), back to it once
-        drained (below an eighth of that). A raise first seen with the rings below that eighth
-        is the recorder's at the run's end, not a catch-up: it is not counted."""
+    def fill(self, behind: float) -> None:
+        """How far behind the writer is now (1: a ring at its catch-up threshold,
+        :meth:`~stereotrack.recording.writer.RecordingWriter.behind`): out of SCHED_IDLE above
+        1 (by the writer itself, or already by the ring's producer: :func:`raise_writer`),
+        back to it once drained to an eighth. A raise first seen with the rings below that
+        eighth is the recorder's at the run's end, not a catch-up: it is not counted."""
         if not self.idle_wanted or self._finished:
             return
         idle_now = os.sched_getscheduler(0) == os.SCHED_IDLE
-        if idle_now and fraction > catch_up_fill:
+        if idle_now and behind > 1.0:
             if self._set_idle(False):
-                self._caught_up(fraction)
+                self._caught_up(behind)
         elif not idle_now:
             if self.policy == "idle":  # raised by a ring's producer, or by the recorder
                 self.policy = "ordinary"
-                if fraction >= catch_up_fill / 8:  # a filling ring, not the run's end
-                    self._caught_up(fraction)
+                if behind >= 1 / 8:  # a ring that fell behind, not the run's end
+                    self._caught_up(behind)
                 else:  # the recorder's raise at the run's end, seen before finishing()
                     return
-            if fraction < catch_up_fill / 8:
+            if behind < 1 / 8:
                 self._set_idle(True)
 
-    def _caught_up(self, fraction: float) -> None:
+    def _caught_up(self, behind: float) -> None:
         self.catch_ups += 1
-        log.warning("recorder: a ring was %.0f %% full: the writer left SCHED_IDLE to catch "
-                    "up (nice %d)", 100 * fraction, self.nice)
+        if self.catch_ups == 1:
+            log.warning("recorder: the writer fell behind (a busy machine): it leaves "
+                        "SCHED_IDLE (nice %d) to catch up, each time it does", self.nice)
 
     def finishing(self) -> None:
         """The run is over: an ordinary priority (nice) to drain and finish the file."""

@@ -40,11 +40,13 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
     if hasattr(signal, "SIGXFSZ"):  # over a file-size limit: an error to handle, not a kill
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     logging.basicConfig(format="%(levelname)s %(name)s: %(message)s")  # the CLI's format
-    placement = WriterPlacement(options.nice, options.idle, options.server_cpu)
-    placement.apply()
+    # the file's header and metadata reach the OS before the writer goes SCHED_IDLE
     writer = RecordingWriter(path, streams, options, clock_offset_ns, log_ring)
     for name, values in metadata.items():
         writer.sink.metadata(name, dict(values))
+    writer.sink.flush()
+    placement = WriterPlacement(options.nice, options.idle, options.server_cpu)
+    placement.apply()
     conn.send("ready")
     next_drain = time.monotonic() + options.poll_s
     try:
@@ -70,7 +72,7 @@ def writer_main(path: str, streams: tuple[StreamSpec, ...], log_ring: RingSpec |
                         max(writer._t_latest, 0.0)))
                 next_drain = time.monotonic()
             if time.monotonic() >= next_drain:
-                placement.fill(writer.fullest(), options.catch_up_fill)
+                placement.fill(writer.behind())
                 writer.drain()
                 next_drain = time.monotonic() + options.poll_s
         placement.finishing()
