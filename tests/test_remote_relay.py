@@ -111,3 +111,27 @@ def test_the_way_back_goes_through_the_relay_too():
 def test_bad_settings(bad):
     with pytest.raises(InvalidInputError):
         LinkSettings(**bad)
+
+
+def test_a_silent_station_address_has_its_socket_closed():
+    """A station that ended (its address silent for idle_close_s) leaves no socket behind: the
+    relay's upstream sockets stay as many as the stations that still talk, while one that
+    keeps sending keeps its own (waits for the relay's count, not for a time)."""
+    cell = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    cell.bind(("127.0.0.1", 0))
+    gone, alive = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    try:
+        with LinkEmulator(cell.getsockname(), LinkSettings(), idle_close_s=0.3) as relay:
+            gone.sendto(b"last", relay.address)
+            while relay.counters.closed_idle == 0:
+                alive.sendto(b"still here", relay.address)
+                time.sleep(0.02)
+            assert relay.counters.closed_idle == 1
+            assert [port for _, port in relay._upstream] == [alive.getsockname()[1]]
+            alive.sendto(b"through", relay.address)
+            cell.settimeout(5.0)
+            while cell.recvfrom(100)[0] != b"through":
+                pass
+    finally:
+        for s in (cell, gone, alive):
+            s.close()

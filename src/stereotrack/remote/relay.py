@@ -21,7 +21,10 @@ relay was started unarmed (the demo arms it once the link is up and the motion s
 armed there are no windows, duplicates nor reordering either (a duplicated datagram in Zenoh's
 UDP handshake was seen to delay the session's opening by some 27 s). Seeded
 (``seed``), its counters readable (:class:`RelayCounters`). A context manager: two
-threads (receive, deliver) end with it and the sockets are closed.
+threads (receive, deliver) end with it and the sockets are closed. A station address that has
+sent nothing for ``idle_close_s`` (a station that ended: a new one comes from a new port) has
+its upstream socket closed, so a relay that outlives many stations keeps its files flat
+(datagrams still queued for it are dropped, counted as not sent).
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ __all__ = ["LinkEmulator", "LinkSettings", "RelayCounters"]
 log = logging.getLogger(__name__)
 
 _MAX_DATAGRAM = 65535
+IDLE_CLOSE_S = 30.0
+"""A station address silent this long has its upstream socket closed (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +94,8 @@ class RelayCounters:
     held: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
     queue_dropped: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
     duplicated: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
+    closed_idle: int = 0
+    """Upstream sockets closed for a silent station address (module docstring)."""
 
 
 def _inside(t: float, windows: tuple[tuple[float, float], ...]) -> tuple[float, float] | None:
@@ -113,8 +120,10 @@ class LinkEmulator:
     def __init__(self, target: tuple[str, int], settings: LinkSettings | None = None,
                  listen: tuple[str, int] = ("127.0.0.1", 0), armed: bool = True,
                  rt_priority: int | None = None,
-                 rate_shared_with: LinkEmulator | None = None) -> None:
+                 rate_shared_with: LinkEmulator | None = None,
+                 idle_close_s: float = IDLE_CLOSE_S) -> None:
         self.rt_priority = rt_priority
+        self.idle_close_s = float(idle_close_s)
         self.target = (str(target[0]), int(target[1]))
         self.settings = settings or LinkSettings()
         self.counters = RelayCounters()
@@ -124,6 +133,9 @@ class LinkEmulator:
         self.address: tuple[str, int] = self._front.getsockname()
         self._upstream: dict[tuple[str, int], socket.socket] = {}
         self._client_of: dict[socket.socket, tuple[str, int]] = {}
+        self._heard: dict[tuple[str, int], float] = {}
+        """When each station address last sent a datagram (monotonic s)."""
+        self._next_sweep = 0.0
         self._queue: list[tuple[float, int, str, bytes, socket.socket, tuple[str, int]]] = []
         self._order = itertools.count()
         self._last_delivery = {"up": 0.0, "down": 0.0}
@@ -194,6 +206,7 @@ class LinkEmulator:
                 except OSError:
                     continue
                 if s is self._front:
+                    self._heard[sender] = time.monotonic()
                     up = self._upstream.get(sender)
                     if up is None:
                         up = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -203,6 +216,25 @@ class LinkEmulator:
                     self._admit("up", data, up, self.target)
                 else:
                     self._admit("down", data, self._front, self._client_of[s])
+            self._close_idle(time.monotonic())
+
+    def _close_idle(self, now: float) -> None:
+        """Close the upstream socket of each station address silent for ``idle_close_s``
+        (module docstring); looked at once a second, in the receive thread (which alone
+        changes the sockets while the relay runs)."""
+        if now < self._next_sweep:
+            return
+        self._next_sweep = now + 1.0
+        for sender, heard in list(self._heard.items()):
+            if now - heard > self.idle_close_s:
+                del self._heard[sender]
+                up = self._upstream.pop(sender, None)
+                if up is not None:
+                    del self._client_of[up]
+                    up.close()
+                    self.counters.closed_idle += 1
+                    log.info("link emulator: %s:%d silent for %.0f s: its socket closed",
+                             *sender, self.idle_close_s)
 
     def _admit(self, way: str, data: bytes, out: socket.socket, to: tuple[str, int]) -> None:
         now = time.monotonic()
