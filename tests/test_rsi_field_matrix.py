@@ -105,7 +105,7 @@ def test_small_matrix_converges_over_loopback():
     cells = [c for c in small_matrix() if c.target == "leader"]
     assert {(c.cycle_ms, c.mode, c.aspos) for c in cells} == {
         (4, Mode.ABSOLUTE, "setpoint"), (12, Mode.RELATIVE, "static")}
-    results = run_loopback(cells)
+    results = run_loopback(cells, rt_priority=50)  # a busy machine: as the lab runs it
     for r in results:
         assert r.converged, r
         assert r.aspos_reading == r.cell.aspos and r.robot_decimals == r.cell.precision

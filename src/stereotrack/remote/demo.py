@@ -304,20 +304,25 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                 station = Station(session, cell.name, lambda t: ((0.0, 0.0, 0.0), False),
                                   clock_offset_s=options.station_clock_offset_s,
                                   rt_priority=CELL_RT_PRIORITY, sdp_filter=media)
-                with station, _page(station, cell, options, on_page):
+                interrupted = threading.Event()
+                # Ctrl-C from here on (the link's set-up included): the cell brakes, no figures
+                with station, _page(station, cell, options, on_page), on_stop(interrupted.set):
                     t_wait = time.perf_counter()
                     # up both ways: the cell's status here, and the cell has had a set-point of
                     # ours (its subscriber's declaration reached this side: before that, Zenoh
                     # sends the station's set-points nowhere)
-                    while (station.status is None
-                           or station.status.link.setpoint_age_ms is None):
+                    while ((station.status is None
+                            or station.status.link.setpoint_age_ms is None)
+                           and not interrupted.is_set()):
                         if time.perf_counter() - t_wait > _LINK_UP_TIMEOUT_S:
                             raise StereotrackError(
                                 "no status from the cell through the link" if station.status
                                 is None else "the cell has no set-point from the station")
                         time.sleep(0.05)
-                    log.info("demo: the link is up after %.1f s", time.perf_counter() - t_wait)
-                    if video is not None:
+                    if not interrupted.is_set():
+                        log.info("demo: the link is up after %.1f s",
+                                 time.perf_counter() - t_wait)
+                    if video is not None and not interrupted.is_set():
                         from stereotrack.remote.demo_video import start_viewer
 
                         viewer = start_viewer(station)
@@ -328,15 +333,14 @@ def _run_demo(cell: Any, options: DemoOptions, cell_keys: Any, station_keys: Any
                     station.t_start_s = station.now()
                     station.command = command
                     seq0 = station._seq
-                    _inject(station, options.bad_messages)
-                    interrupted = threading.Event()
+                    if not interrupted.is_set():
+                        _inject(station, options.bad_messages)
                     reported: list[Any] = []
-                    with on_stop(interrupted.set):  # Ctrl-C: the cell brakes, no figures
-                        while (not interrupted.wait(0.5)
-                               and time.perf_counter() - t_motion < options.duration_s):
-                            st = station.status
-                            if st is not None and st.video is not None:
-                                reported.append(st.video.latency_ms)
+                    while (not interrupted.wait(0.5)
+                           and time.perf_counter() - t_motion < options.duration_s):
+                        st = station.status
+                        if st is not None and st.video is not None:
+                            reported.append(st.video.latency_ms)
                     t_end = station.now()
                     t_motion_end = time.perf_counter()
                     if interrupted.is_set():

@@ -313,9 +313,13 @@ def _serve_settings(cell: MatrixCell, duration_s: float) -> Any:
 
 # -- over loopback, on the robots' clocks ---------------------------------------------------------
 def run_loopback(cells: list[MatrixCell], duration_s: float = 7.0, settle_s: float = 5.5,
-                 on_result: Callable[[MatrixResult], None] | None = None) -> list[MatrixResult]:
+                 on_result: Callable[[MatrixResult], None] | None = None,
+                 rt_priority: int | None = None) -> list[MatrixResult]:
     """Every cell over loopback: the server here, the emulated robots in two worker
-    processes (started once), each cell a fresh server and fresh robots."""
+    processes (started once), each cell a fresh server and fresh robots; with
+    ``rt_priority``, the server's loop and both robots' at SCHED_FIFO that priority (where
+    permitted; else a warning each and as before): on a busy machine the robots otherwise stop
+    at their RSI Timeout, their own cycles late."""
     from stereotrack.rsi.pc.factory import open_server
 
     if not (math.isfinite(duration_s) and duration_s > settle_s > 0):
@@ -327,17 +331,20 @@ def run_loopback(cells: list[MatrixCell], duration_s: float = 7.0, settle_s: flo
         for cell in cells:
             T = cell.cycle_ms / 1e3
             with ExitStack() as stack:
-                server = stack.enter_context(open_server(_serve_settings(cell, duration_s)))
+                settings = dataclasses.replace(_serve_settings(cell, duration_s),
+                                               rt_priority=rt_priority)
+                server = stack.enter_context(open_server(settings))
 
                 def start(server: Any = server, cell: MatrixCell = cell, T: float = T) -> None:
                     w_follower.start(_emulator_config(cell, "follower", duration_s),
-                                     server.endpoint.address, duration_s + 1.0, 0.0)
+                                     server.endpoint.address, duration_s + 1.0, 0.0,
+                                     rt_priority=rt_priority)
                     if cell.target == "leader":
                         # the leader's run ends with the server's: beyond it, a stopped server's
                         # missing answers would count as late
                         w_leader.start(_emulator_config(cell, "leader", duration_s),
                                        server.session.source.endpoint.address, duration_s,
-                                       T / 2)
+                                       T / 2, rt_priority=rt_priority)
 
                 summary = server.run(on_start=start)
                 fault = server.session.fault
