@@ -13,8 +13,10 @@ hung from the world at its ``T_world_base``. A Pinocchio ``GeometryModel`` holds
 The collision pairs are every follower capsule against every leader capsule and every cell
 object (the clearance this package keeps), except the pairs in ``excluded_pairs``: by default
 the follower's base against the cell (the base is fixed: its distances to the cell are
-constants, 0 to the floor it stands on) and link_1 against the floor (A1 turns about the
-vertical, so that distance is a constant too, 0.25 m with the fitted capsules). Pairs inside the
+constants, 0 to the floor it stands on) and link_1 against the floor and against the pedestal
+the follower stands on (a box named ``follower_pedestal``, :mod:`stereotrack.study.pedestal`:
+A1 turns about the vertical above them, so those distances are constants too, 0.25 m and
+0.21 m with the fitted capsules). Pairs inside the
 leader or inside the follower are not checked (the leader is someone else's robot; the
 follower's own links are kept apart by its joint ranges).
 
@@ -64,6 +66,7 @@ AVOIDANCE_GROUPS = ("follower-leader", "follower-cell")
 DEFAULT_EXCLUDED_PAIRS: tuple[tuple[str, str], ...] = (
     ("follower/base_link", "cell/*"),
     ("follower/link_1", "cell/floor"),
+    ("follower/link_1", "cell/follower_pedestal"),
     ("leader/base_link", "cell/*"),
 )
 """(follower geometry, obstacle) name patterns (fnmatch) left out of the pairs."""
