@@ -51,3 +51,23 @@ def test_a_placement_pools_its_paths():
     assert f.max_deg == pytest.approx(3.0) and f.in_view_share == 0.5 and f.pointable_share == 0.5
     assert f.trap_paths == 2 and f.singular_points == 1
     assert f.rms_deg == pytest.approx(np.sqrt((0.04 + 9.0) / 2))
+
+
+def test_a_blocked_line_of_sight_is_not_in_view_and_counts_in_the_blocked_share():
+    deg = np.full(101, 0.2)
+    t = np.arange(101) * 0.01
+    judged = judged_deg(t, np.radians(deg), 0.5)
+    blocked = np.zeros(judged.size, dtype=bool)
+    blocked[:30] = True
+    f = run_figures(t, judged, np.zeros((101, 2)), np.zeros((100, 2)), np.full(101, 0.3),
+                    np.ones(2), -np.ones(2), np.ones(2), blocked, np.full(101, 0.1))
+    assert f.sight_blocked_share == pytest.approx(30 / judged.size)
+    assert f.in_view_share == pytest.approx(1.0 - 30 / judged.size)
+    assert f.pedestal_clearance_m == 0.1 and f.min_clearance_m == 0.1  # the nearer of the two
+    _, clear = _run(deg)
+    assert clear.sight_blocked_share == 0.0 and clear.pedestal_clearance_m == np.inf
+    p = placement_figures([f, clear], [judged, judged], np.radians([0.5]), 0, "cell/wall")
+    assert p.sight_blocked_share == pytest.approx(15 / judged.size)
+    assert p.sight_blocked_share_max == pytest.approx(30 / judged.size)
+    assert p.pedestal_clearance_m == 0.1 and p.sight_blocker == "cell/wall"
+    assert p.in_view_share == pytest.approx(1.0 - 15 / judged.size)

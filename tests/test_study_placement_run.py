@@ -12,6 +12,7 @@ import pytest
 from stereotrack.cell.cell_file import default_cell_file
 from stereotrack.sim import Cell, simulate
 from stereotrack.study.leader_paths import leader_path, leader_start_deg
+from stereotrack.study.pedestal import with_pedestal
 from stereotrack.study.placement_run import PlacedFollower
 from stereotrack.study.placements import Placement, PlacementRegion
 from stereotrack.study.run_config import run_config
@@ -35,13 +36,14 @@ def test_a_placement_on_two_paths_is_what_simulate_computes(lab, placement):
     settings = StudySettings(PlacementRegion((-1.0, 1.0), (-1.0, 1.0)), duration_s=1.5)
     configs = [run_config(settings, cell, path_seed(0, j), cell.follower.start_deg, q_leader)
                for j in range(2)]
-    placed = PlacedFollower(cell.follower_robot().placed(np.eye(4)), leader, cell.collision,
+    collision = with_pedestal(cell.collision, placement)  # the second stands on a pedestal
+    placed = PlacedFollower(cell.follower_robot().placed(np.eye(4)), leader, collision,
                             placement.T_world_base(), configs[0])
     start = placed.start_deg(cell.follower.start_deg, leader_path(leader, configs[0]).p_world_m[0])
     for config in configs:
         config = replace(config, q0_deg=start)
         run = placed.run(config, leader_path(leader, config))
-        reference = simulate(config, Cell(placed.robot, leader, cell.collision))
+        reference = simulate(config, Cell(placed.robot, leader, collision))
         assert reference.compiled
         np.testing.assert_array_equal(run.angle_error_rad, reference.angle_error_rad)
         np.testing.assert_array_equal(run.q_rad, reference.q_rad)

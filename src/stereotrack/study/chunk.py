@@ -3,9 +3,11 @@
 :func:`compute_chunk` runs in a worker process. For each placement of the chunk: refused if
 its base stands in a wall or a fixed object (:func:`~stereotrack.study.placements.blocked_by`:
 score 0, no runs); else the follower placed (:class:`~stereotrack.study.placement_run.
-PlacedFollower`), its start (aligned on the leader's start point), the static workspace points
-(:meth:`~stereotrack.study.placement_run.PlacedFollower.pointable`), each path's run and its
-figures (:mod:`stereotrack.study.figures`), Proposition 1's view points inside the workspace.
+PlacedFollower`) in the cell with its pedestal (:func:`~stereotrack.study.pedestal.
+with_pedestal`), its start (aligned on the leader's start point), the static workspace points
+(:meth:`~stereotrack.study.placement_run.PlacedFollower.pointable`), each path's run, its line
+of sight and its pedestal's clearance, and its figures (:mod:`stereotrack.study.figures`),
+Proposition 1's view points inside the workspace.
 It returns the chunk's two tables (one row per placement and path, one per placement) and its
 counts; the caller writes them (:mod:`stereotrack.study.chunk_files`).
 
@@ -25,10 +27,12 @@ from stereotrack.study.context import StudyContext, worker_state
 from stereotrack.study.figures import (
     POINT_S,
     PlacementFigures,
+    RunFigures,
     judged_deg,
     placement_figures,
     run_figures,
 )
+from stereotrack.study.pedestal import with_pedestal
 from stereotrack.study.placement_run import PlacedFollower
 from stereotrack.study.placements import Placement, blocked_by
 from stereotrack.study.run_config import run_config
@@ -61,7 +65,7 @@ def chunk_key(context: StudyContext, placements: list[Placement]) -> str:
 
 def _blank() -> PlacementFigures:
     nan = float("nan")
-    return PlacementFigures(0.0, 0.0, nan, nan, nan, nan, 0, nan, 0, 0.0)
+    return PlacementFigures(0.0, 0.0, nan, nan, nan, nan, 0, nan, 0, nan, nan, nan, "", 0.0)
 
 
 def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkResult:
@@ -77,19 +81,17 @@ def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkRe
     hi = np.asarray(cf.operator.workspace_max_m)
     configs = [run_config(s, cf, seed, cf.follower.start_deg, context.leader_q0_deg)
                for seed in context.path_seeds]
-    runs: dict[str, list] = {k: [] for k in ("placement", "path", "path_seed", "max_deg",
-                                             "p95_deg", "rms_deg", "in_view_share",
-                                             "min_clearance_m", "speed_limit_share", "trap_s")}
+    runs: dict[str, list] = {k: [] for k in ("placement", "path", "path_seed",
+                                             *RunFigures._fields)}
     rows: dict[str, list] = {k: [] for k in ("placement", *Placement._fields[1:], "blocked",
                                              "start_deg", *PlacementFigures._fields, "cycles")}
     cycles_total = 0
     for placement in placements:
-        T = placement.T_world_base(floor)
         blocked = blocked_by(placement, cf.collision)
         figures, start, cycles = _blank(), [float("nan")] * state.follower.n_joints, 0
         if blocked is None:
             try:
-                figures, start, cycles = _judge(state, context, configs, placement.index, T,
+                figures, start, cycles = _judge(state, context, configs, placement, floor,
                                                 runs, lo, hi)
             except StereotrackError as exc:  # a start the follower cannot take, say
                 blocked = f"error: {exc}"
@@ -108,23 +110,31 @@ def compute_chunk(context: StudyContext, placements: list[Placement]) -> ChunkRe
                        time.perf_counter() - started, time.process_time() - cpu)
 
 
-def _judge(state, context: StudyContext, configs: list, index: int, T: np.ndarray,  # noqa: ANN001
-           runs: dict[str, list], lo: np.ndarray, hi: np.ndarray
+def _judge(state, context: StudyContext, configs: list, placement: Placement,  # noqa: ANN001
+           floor_z_m: float, runs: dict[str, list], lo: np.ndarray, hi: np.ndarray
            ) -> tuple[PlacementFigures, tuple[float, ...], int]:
     cf = state.cell_file
     first = state.path(configs[0])
-    placed = PlacedFollower(state.follower, state.leader, cf.collision, T, configs[0])
+    index, T = placement.index, placement.T_world_base(floor_z_m)
+    placed = PlacedFollower(state.follower, state.leader, with_pedestal(cf.collision, placement),
+                            T, configs[0])
     start = placed.start_deg(cf.follower.start_deg, first.p_world_m[0])
     robot = placed.robot
     v_max = robot.speed_limit_rad_s * configs[0].speed_limit_fraction
     figures, judged, cycles = [], [], 0
+    blockers = np.zeros(len(placed.sight.names), dtype=np.int64)
     for j, config0 in enumerate(configs):
         config = replace(config0, q0_deg=start)
         path = state.path(config)
         run = placed.run(config, path)
+        sight = placed.sight_line(run, path)
+        settled = path.t_s >= SETTLE_S
+        blocked = sight.blocked[settled]
+        blockers += np.bincount(sight.obstacle[settled][blocked], minlength=blockers.size)
         deg = judged_deg(path.t_s, run.angle_error_rad, SETTLE_S)
         f = run_figures(path.t_s, deg, run.q_rad, run.q_dot_rad_s, run.clearance_m, v_max,
-                        robot.lower_rad, robot.upper_rad)
+                        robot.lower_rad, robot.upper_rad, blocked,
+                        placed.pedestal_clearance_m(run, path))
         figures.append(f)
         judged.append(deg)
         cycles += path.t_s.size - 1
@@ -135,4 +145,5 @@ def _judge(state, context: StudyContext, configs: list, index: int, T: np.ndarra
     errors = placed.pointable(start, context.points_world_m, steps)
     cycles += steps * context.points_world_m.shape[0]
     singular = count_inside(context.singular_base_m, T, lo, hi)
-    return placement_figures(figures, judged, errors, singular), start, cycles
+    blocker = placed.sight.names[int(np.argmax(blockers))] if blockers.any() else ""
+    return placement_figures(figures, judged, errors, singular, blocker), start, cycles

@@ -14,6 +14,14 @@ safe cycle's state (its carried distance bounds, the controller's scratch) is se
 fresh controller's before each path, so a path's numbers do not depend on the paths before it
 (tested against ``simulate``).
 
+After each path, from its arrays (outside the compiled loop, one compiled call each): the line
+of sight at every sample (:meth:`PlacedFollower.sight_line`, :mod:`stereotrack.study.
+sight_line`) and, on a pedestal (a box ``cell/follower_pedestal`` in the cell given, :mod:`~
+stereotrack.study.pedestal`), the pedestal's clearance (:meth:`PlacedFollower.
+pedestal_clearance_m`): the least distance from it to the leader's capsules, which the run's
+own clearance leaves out (the leader is not the follower's to steer, but its pedestal is the
+placement's), and to the follower's capsules (in the run's clearance too).
+
 The start (:func:`start_deg`): the cell file's ``follower.start_deg`` with A1 turned (on a 5 deg
 grid over its range) to look nearest to the leader's start point, then aligned on it: align's
 own iteration (eq 8 in 50 ms steps at 10/s, :func:`~stereotrack.sim.align`) for
@@ -38,6 +46,8 @@ from stereotrack.fast.sim_loop import run_safe_follower_fast
 from stereotrack.robot import Robot
 from stereotrack.sim import SimConfig, align, make_controller
 from stereotrack.study.leader_paths import LeaderPath
+from stereotrack.study.pedestal import PEDESTAL_NAME
+from stereotrack.study.sight_line import SightLine, SightLineRun
 
 __all__ = ["A1_GRID_DEG", "PathRun", "PlacedFollower"]
 
@@ -80,6 +90,16 @@ class PlacedFollower:
         self._fresh = (fast.W.copy(), fast.pointing.work.copy())
         self._fast = fast
         self._distances = FastCellDistances(self.collision)
+        self.sight = SightLine(self.collision, self.robot)
+        self._pedestal = None
+        names = [g.name for g in self.collision.geometries]
+        if f"cell/{PEDESTAL_NAME}" in names:
+            pedestal = names.index(f"cell/{PEDESTAL_NAME}")
+            pairs = [(i, pedestal) for i, g in enumerate(self.collision.geometries)
+                     if g.owner == "leader"]
+            pairs += [(int(a), int(b)) for a, b in self.collision.pair_geometries
+                      if b == pedestal]
+            self._pedestal = FastCellDistances(self.collision, pairs)
 
     def start_deg(self, start_deg: tuple[float, ...], p_world_m: np.ndarray) -> tuple[float, ...]:
         """The placement's start joints (module docstring), deg."""
@@ -118,6 +138,19 @@ class PlacedFollower:
         last = joint_rows(self.collision, safe.q_rad[K:], path.q_leader_rad[K:])
         clearance[K] = fast_clearance(self._distances, last, False)[0][0]
         return PathRun(safe.angle_error_rad, safe.q_rad, safe.q_dot_rad_s, clearance, safe.status)
+
+    def sight_line(self, run: PathRun, path: LeaderPath) -> SightLineRun:
+        """The line of sight from the camera to the target at each of the run's samples."""
+        rows = joint_rows(self.collision, run.q_rad, path.q_leader_rad)
+        return self.sight.run(rows, path.p_world_m)
+
+    def pedestal_clearance_m(self, run: PathRun, path: LeaderPath) -> np.ndarray | None:
+        """(K+1,) the pedestal's least distance to the leader's or the follower's capsules
+        (module docstring), m, signed; None without a pedestal."""
+        if self._pedestal is None:
+            return None
+        rows = joint_rows(self.collision, run.q_rad, path.q_leader_rad)
+        return fast_clearance(self._pedestal, rows, False)[0]
 
     def pointable(self, q0_deg: tuple[float, ...], points_world_m: np.ndarray, steps: int,
                   ) -> np.ndarray:
