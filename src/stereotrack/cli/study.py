@@ -114,7 +114,8 @@ def _print_table(table: dict, rows: int = 5) -> None:  # noqa: ANN001
     import numpy as np
 
     head = (f"{'rank':>4s} {'#':>5s} {'x_m':>7s} {'y_m':>7s} {'yaw':>7s} {'h_m':>5s} "
-            f"{'score':>6s} {'view':>5s} {'max°':>6s} {'p95°':>6s} {'clear_m':>7s} {'traps':>5s}")
+            f"{'score':>6s} {'view':>5s} {'hid':>5s} {'max°':>6s} {'p95°':>6s} {'clear_m':>7s} "
+            f"{'traps':>5s}")
     print(head)
     order = np.argsort(table["rank"])
     lab = int(np.flatnonzero(table["placement"] == 0)[0])
@@ -123,5 +124,6 @@ def _print_table(table: dict, rows: int = 5) -> None:  # noqa: ANN001
         print(f"{table['rank'][i]:4d} {table['placement'][i]:5d} {table['x_m'][i]:7.3f} "
               f"{table['y_m'][i]:7.3f} {table['yaw_deg'][i]:7.1f} {table['height_m'][i]:5.2f} "
               f"{table['score'][i]:6.3f} {table['in_view_share'][i]:5.3f} "
-              f"{table['max_deg'][i]:6.3f} {table['p95_deg'][i]:6.3f} "
+              f"{table['sight_blocked_share'][i]:5.3f} {table['max_deg'][i]:6.3f} "
+              f"{table['p95_deg'][i]:6.3f} "
               f"{table['min_clearance_m'][i]:7.3f} {table['trap_paths'][i]:5d}")
