@@ -30,8 +30,8 @@ tree_frames_into`), the leader's capsules first; a capsule or a box whose boundi
 nearer the segment than the nearest obstacle so far, or than a cutoff (the study's: 0, all it
 needs is whether and by what the view is blocked), is skipped: exact below the cutoff. One
 compiled call per run over its K + 1 samples (:func:`sight_batch`), after the run, outside the
-control loop (about 0.8 us a sample, a quarter of the closed loop's cycle); tested against a
-sampled reference.
+control loop (about 0.9 us a sample, a quarter of the closed loop's 3.3 us cycle); tested
+against a sampled reference.
 """
 
 from __future__ import annotations
