@@ -28,8 +28,17 @@ def test_a_small_study_prints_one_json_object(tmp_path, capsys):
         assert key in data
     assert data["placements"] == 2 and data["workers"] == 1 and len(data["results_sha256"]) == 64
     assert {"x_m", "y_m", "yaw_deg", "height_m", "score", "max_deg"} <= data["best"].keys()
+    sight = {"sight_blocked_share", "sight_blocked_share_max", "sight_blocker",
+             "pedestal_clearance_m"}
+    assert sight <= data["best"].keys()
+    assert 0.0 <= data["best"]["sight_blocked_share"] <= data["best"]["sight_blocked_share_max"]
     assert "dashboard http://127.0.0.1:" in captured.err and "chunks (100%)" in captured.err
     assert (tmp_path / "placements.parquet").is_file() and (tmp_path / "runs.parquet").is_file()
+    import pyarrow.parquet as pq
+
+    assert sight <= set(pq.read_schema(tmp_path / "placements.parquet").names)
+    assert {"sight_blocked_share", "pedestal_clearance_m"} <= set(
+        pq.read_schema(tmp_path / "runs.parquet").names)
 
 
 def _one_line_error(capsys, args: list[str], text: str) -> None:
