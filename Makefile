@@ -22,7 +22,7 @@ demo: $(STAMP)
 
 # two workers (pytest-xdist), each test file on one of them: the suite in about half the time
 # on two cores; a file's tests share its fixtures. Then the tests marked `alone`, by themselves
-# (the short soak: its recorder's writer runs SCHED_IDLE and starves while both cores are busy).
+# (the short soak: a whole cell in real time, with its faults; it wants the cores to itself).
 # `pytest tests/FILE.py` runs one file alone.
 test: $(STAMP)
 	$(PY) -m ruff check src tests
