@@ -9,7 +9,8 @@ it goes and the answer before the viewer gets it (the demo routes the media thro
 emulator); in the field there is none and the viewer and the cell meet by ICE.
 
 Presented frames come with their presentation time on the station's clock; the cell gets them
-on its own (``t - offset``, the station's estimate of station - cell).
+on its own (``t - offset``, the station's estimate of station - cell), each in ``REPEAT + 1``
+reports running (the reports go best-effort over a lossy link; the cell counts a frame once).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import logging
 import secrets
 import threading
 import time
+from collections import deque
 from typing import Any
 
 from stereotrack.errors import StereotrackError
@@ -34,6 +36,10 @@ from stereotrack.remote.video_codec import (
 __all__ = ["StationVideo", "VideoSignalError"]
 
 log = logging.getLogger(__name__)
+
+REPEAT = 3
+"""Each presented frame goes in this many later reports too (:meth:`StationVideo.presented`): a
+frame's report is lost only with all four (3 % loss: about 1e-6)."""
 
 
 class VideoSignalError(StereotrackError):
@@ -55,6 +61,8 @@ class StationVideo:
         self.dropped = 0
         self.offers = 0
         self.presented_sent = 0
+        self._recent: dict[str, deque[tuple[tuple[int, float], ...]]] = {}
+        """Per viewer, its last reports' frames (sent again: :meth:`presented`)."""
         self._seq = 0
         self._cv = threading.Condition()
         self._answers: dict[tuple[str, int], Any] = {}
@@ -119,14 +127,21 @@ class StationVideo:
 
     def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
         """Frames the viewer ``vid`` presented: ``(rtp_timestamp, t_presented_s)``, station
-        clock; sent to the cell in batches of at most 512."""
+        clock; sent to the cell in batches of at most 512. The link is lossy and the reports
+        go best-effort, so each report carries the frames of the ``REPEAT`` reports before it
+        too (the cell counts a frame once: a report lost on a 3 % link was a quarter second of
+        frames "not presented", a false congestion for the rate control)."""
         off = self.offset_s() or 0.0
         cell_frames = tuple((int(r) % 2**32, float(t) - off) for r, t in frames)
-        for k in range(0, len(cell_frames), 512):
+        with self._cv:
+            recent = self._recent.setdefault(vid, deque(maxlen=REPEAT + 1))
+            recent.append(cell_frames)
+            again = tuple(f for batch in recent for f in batch)
+        for k in range(0, len(again), 512):
             with self._cv:
                 seq = self._next()
             self._pub_presented.put(encode_video(VideoPresented(
-                self.cell_name, seq, self.clock(), vid, cell_frames[k:k + 512])))
+                self.cell_name, seq, self.clock(), vid, again[k:k + 512])))
         self.presented_sent += len(cell_frames)
 
     def close(self) -> None:

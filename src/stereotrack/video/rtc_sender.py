@@ -85,6 +85,20 @@ class _Viewer:
         self.nack_bursts = 0
         self.latencies: deque[tuple[float, float]] = deque(maxlen=600)
         self.presented = 0
+        self.reported_rtp: deque[int] = deque(maxlen=600)
+        """The RTP timestamps of the frames reported lately (a frame comes in several reports:
+        :mod:`stereotrack.remote.station_video`; counted once)."""
+        self._reported_set: set[int] = set()
+
+    def first_report(self, rtp: int) -> bool:
+        """True the first time the frame ``rtp`` is reported (among the latest 600)."""
+        if rtp in self._reported_set:
+            return False
+        if len(self.reported_rtp) == self.reported_rtp.maxlen:
+            self._reported_set.discard(self.reported_rtp[0])
+        self.reported_rtp.append(rtp)
+        self._reported_set.add(rtp)
+        return True
 
     def on_rtcp(self, packet: Any) -> bool:
         """Note what came back; True: keep the packet from aiortc (a NACK burst)."""
@@ -254,7 +268,8 @@ class VideoSender:
     def presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
         """A viewer presented these frames: ``(rtp_timestamp, t_presented_s)``, the time on
         the cell's clock (module docstring). Unknown viewers and frames before the RTP origin
-        is known are ignored."""
+        is known are ignored; a frame reported again (the station repeats each in its next
+        reports: :mod:`stereotrack.remote.station_video`) counts once."""
         self._loop.call_soon_threadsafe(self._presented, vid, frames)
 
     def _presented(self, vid: str, frames: list[tuple[int, float]]) -> None:
@@ -265,6 +280,8 @@ class VideoSender:
         now = time.perf_counter()
         rec = self.recording
         for rtp, t_presented in frames:
+            if not v.first_report(int(rtp)):
+                continue  # sent again in a later report
             t_cap = capture_time_s(rtp, origin, now)
             lat = t_presented - t_cap
             if -1.0 < lat < 30.0:
