@@ -123,10 +123,10 @@ def test_a_silent_station_address_has_its_socket_closed():
     try:
         with LinkEmulator(cell.getsockname(), LinkSettings(), idle_close_s=0.3) as relay:
             gone.sendto(b"last", relay.address)
-            while relay.counters.closed_idle == 0:
+            while relay.closed_idle == 0:
                 alive.sendto(b"still here", relay.address)
                 time.sleep(0.02)
-            assert relay.counters.closed_idle == 1
+            assert relay.closed_idle == 1
             assert [port for _, port in relay._upstream] == [alive.getsockname()[1]]
             alive.sendto(b"through", relay.address)
             cell.settimeout(5.0)

@@ -94,8 +94,6 @@ class RelayCounters:
     held: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
     queue_dropped: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
     duplicated: dict[str, int] = field(default_factory=lambda: {"up": 0, "down": 0})
-    closed_idle: int = 0
-    """Upstream sockets closed for a silent station address (module docstring)."""
 
 
 def _inside(t: float, windows: tuple[tuple[float, float], ...]) -> tuple[float, float] | None:
@@ -136,6 +134,8 @@ class LinkEmulator:
         self._heard: dict[tuple[str, int], float] = {}
         """When each station address last sent a datagram (monotonic s)."""
         self._next_sweep = 0.0
+        self.closed_idle = 0
+        """Upstream sockets closed for a silent station address (module docstring)."""
         self._queue: list[tuple[float, int, str, bytes, socket.socket, tuple[str, int]]] = []
         self._order = itertools.count()
         self._last_delivery = {"up": 0.0, "down": 0.0}
@@ -232,7 +232,7 @@ class LinkEmulator:
                 if up is not None:
                     del self._client_of[up]
                     up.close()
-                    self.counters.closed_idle += 1
+                    self.closed_idle += 1
                     log.info("link emulator: %s:%d silent for %.0f s: its socket closed",
                              *sender, self.idle_close_s)
 
