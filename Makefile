@@ -4,8 +4,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 # The extras the guides' commands use (README.md, docs/*.md; tests/test_makefile_extras.py checks
 # it). Add `bench` (pink, mink, MuJoCo) for the peer rows of `stereotrack bench` and report
-# section 8: make demo EXTRAS=test,view,teleop,record,calibrate,remote,video,surface,study,bench
-EXTRAS ?= test,view,teleop,record,calibrate,remote,video,surface,study
+# section 8: make demo EXTRAS=test,view,teleop,record,calibrate,remote,video,surface,study,ros2,bench
+EXTRAS ?= test,view,teleop,record,calibrate,remote,video,surface,study,ros2
 comma := ,
 STAMP := $(VENV)/.installed-$(subst $(comma),-,$(EXTRAS))
 
