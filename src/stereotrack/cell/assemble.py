@@ -68,8 +68,10 @@ def serve_settings(spec: RobotSpec, *, ethernet_config: Path | None = None, loca
 def assemble(cell: CellFile, operator: OperatorInput, *, estimate: str = "commanded",
              ethernet_configs: dict[str, Path] | None = None, local: bool = False,
              listen: dict[str, tuple[str, int]] | None = None, duration_s: float | None = None,
-             t0_s: float = 0.0) -> CellSessions:
-    """Both sessions (module docstring), without sockets."""
+             t0_s: float = 0.0, target: Any = None) -> CellSessions:
+    """Both sessions (module docstring), without sockets; ``target``: the follower's target
+    source instead of the leader's point (an external target: ``--target ros2``; the leader
+    is driven all the same)."""
     if estimate not in ESTIMATES:
         raise InvalidInputError("estimate", " or ".join(ESTIMATES), repr(estimate))
     eth = ethernet_configs or {}
@@ -88,7 +90,9 @@ def assemble(cell: CellFile, operator: OperatorInput, *, estimate: str = "comman
     point = np.array(cell.target_point_m)
     measured = DrivenLeaderTarget(leader, leader_robot, point, feedforward=False)
     source: Any
-    if estimate == "commanded":
+    if target is not None:
+        source = target
+    elif estimate == "commanded":
         source = DrivenLeaderTarget(leader, leader_robot, point)
     elif estimate == "kalman":
         source = EstimatedTarget(measured, measurement_noise_m=_noise_m(cell.leader))

@@ -125,7 +125,8 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
              operator: OperatorInput | None = None, on_live: Any = None,
              recorder: Any = None, on_sessions: Any = None,
              scripted_leader_no_operator: bool = False,
-             realtime: Any = None, on_recording: Any = None) -> CellRunSummary:
+             realtime: Any = None, on_recording: Any = None, ros2: Any = None,
+             target: Any = None) -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
     ``scripted_leader_no_operator`` lets a scripted input drive the leader (emulated robots);
@@ -134,7 +135,9 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
     stack)`` once the sessions are made (the remote link wires itself in);
     ``on_recording(recorder)`` once the recorder's writer runs (the video records into it);
     ``realtime``
-    (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's."""
+    (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's; ``ros2`` (a
+    :class:`stereotrack.ros2.Ros2Bridge`) publishes both robots; ``target``: the follower's
+    target source instead of the leader's point (``--target ros2``)."""
     from contextlib import ExitStack
 
     from stereotrack.cell.assemble import assemble
@@ -146,7 +149,7 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
     with ExitStack() as stack:
         stack.callback(operator.close)
         sessions = assemble(cell, operator, local=local, duration_s=duration_s,
-                            t0_s=time.perf_counter())
+                            t0_s=time.perf_counter(), target=target)
         if on_sessions is not None:
             on_sessions(sessions, stack)
         ep_f = stack.enter_context(UdpEndpoint(cell.follower.server_ip, cell.follower.port))
@@ -177,6 +180,8 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
             recorder.attach_server(server)
             if on_recording is not None:
                 on_recording(recorder)
+        if ros2 is not None:
+            ros2.attach_server(server)
         follower_summary = server.run(on_start=start, on_live=live,
                                       live_interval_s=0.05 if on_live is not None else 1.0)
         if recorder is not None:

@@ -16,6 +16,7 @@ from stereotrack.cli.record_option import (
     per_run_recording,
     recording,
 )
+from stereotrack.cli.ros2_option import add_ros2_arguments, check_ros2_arguments, ros2_bridge
 from stereotrack.json_figures import dumps as json_dumps
 
 __all__ = ["register"]
@@ -113,12 +114,15 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    "listen on this Zenoh endpoint, e.g. quic/0.0.0.0:7447 (with --keys; "
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
     r.add_argument("--simulated", action="store_true",
-                   help="with --remote: the simulated cell (emulated robots in this process)")
+                   help="the simulated cell (emulated robots in this process): with --remote, "
+                   "driven from the station; with --ros2 alone, the leader on the scripted "
+                   "motion, the cell on ROS 2")
     r.add_argument("--video", default=None, metavar="SOURCE",
                    help="with --remote: the live video to the station (H.264 over WebRTC, "
                    "signalling over the link) from SOURCE: simulated, synthetic, a device, a "
                    "GStreamer pipeline, module:factory (extra 'video'; docs/remote.md)")
     add_realtime_arguments(r, who="the server")
+    add_ros2_arguments(r)
     from stereotrack.cli.cell_keys import add_link_arguments
 
     add_link_arguments(r)
@@ -184,15 +188,26 @@ def _check(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from stereotrack.cell import load_cell_file
-    from stereotrack.cell.run import run_cell
     from stereotrack.cli.arguments import output_file
-    from stereotrack.cli.log_lines import flush_repeated_warnings
 
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
     realtime = realtime_settings(args)
     cell = load_cell_file(args.cell)
     _check_run_input(args, cell)
+    check_ros2_arguments(args)
+    with ros2_bridge(args) as bridge:
+        target = bridge.target_source() if args.target == "ros2" else None
+        return _run_with(args, cell, realtime, bridge, target)
+
+
+def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int:  # noqa: ANN001
+    """``cell run`` once its checks passed: on the remote link, the simulated cell on ROS 2, or
+    both robots over RSI (``bridge``: the ROS 2 bridge or None; ``target``: the follower's
+    target source instead of the leader's point, or None)."""
+    from stereotrack.cell.run import run_cell
+    from stereotrack.cli.log_lines import flush_repeated_warnings
+
     if args.remote is not None:
         from stereotrack.cli.cell_keys import cell_link_security
         from stereotrack.remote.cell_side import run_remote_cell
@@ -211,23 +226,34 @@ def _run(args: argparse.Namespace) -> int:
         if args.simulated:  # refused in _check_run_input when recording
             out = run_remote_cell(cell, endpoint, simulated=True, duration_s=args.duration_s,
                                   local=args.local, realtime=realtime, security=security,
-                                  video=video)
+                                  video=video, ros2=bridge, target=target)
         else:
             with recording(args, "cell run", cell_file=cell_text(args.cell)) as rec:
                 out = run_remote_cell(cell, endpoint, simulated=False,
                                       duration_s=args.duration_s, local=args.local,
                                       realtime=realtime, security=security, video=video,
-                                      recorder=rec)
+                                      recorder=rec, ros2=bridge, target=target)
         print(json_dumps(out))
         if out.get("failure"):
             print(f"stereotrack cell run: {out['failure']}", file=sys.stderr)
             return 1
         return 0
+    if args.simulated:  # with --ros2 alone (_check_run_input)
+        from stereotrack.cli.cell_simulated import run_simulated_cell
+
+        out = run_simulated_cell(
+            cell, duration_s=args.duration_s, ros2=bridge, target=target,
+            rt_priority=realtime.rt_priority, ready=lambda: print(
+                "stereotrack cell run: the simulated cell on ROS 2, domain "
+                f"{bridge.options.domain_id}", flush=True))
+        print(json_dumps(out))
+        return 1 if out["faults"] else 0
     with _viewer(args, cell, "stereotrack cell run") as put, recording(
             args, "cell run", cell_file=cell_text(args.cell)) as rec:
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,
                            local=args.local, on_live=put, recorder=rec, realtime=realtime,
-                           scripted_leader_no_operator=args.scripted_leader_no_operator)
+                           scripted_leader_no_operator=args.scripted_leader_no_operator,
+                           ros2=bridge, target=target)
     flush_repeated_warnings()
     print(summary.format_text())
     if args.stats_json is not None:
@@ -264,9 +290,19 @@ def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001
         raise InvalidInputError("--video", "with --remote (the live video goes to the station)",
                                 f"--video {args.video} without --remote")
     if args.simulated:
-        raise InvalidInputError("--simulated", "with --remote (the simulated cell driven from a "
-                                "station); emulated robots on this machine with the scripted "
-                                "leader: --local --scripted-leader-no-operator", "no --remote")
+        if not args.ros2:
+            raise InvalidInputError("--simulated", "with --remote (the simulated cell driven "
+                                    "from a station) or --ros2 (on ROS 2, the leader scripted); "
+                                    "emulated robots on this machine with the scripted leader: "
+                                    "--local --scripted-leader-no-operator", "neither")
+        given = {"--input": args.input not in (None, "scripted") and f"--input {args.input}",
+                 "--record": getattr(args, "record", None) is not None and "--record",
+                 "--view": args.view and "--view"}
+        for option, got in given.items():
+            if got:
+                raise InvalidInputError(option, "not with --simulated --ros2 (the leader is "
+                                        "scripted; the simulated cell is not recorded)", got)
+        return
     if args.scripted_leader_no_operator:
         if args.input not in (None, "scripted"):
             raise InvalidInputError("--scripted-leader-no-operator", "no other --input (it "

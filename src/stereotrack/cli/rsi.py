@@ -14,6 +14,7 @@ from pathlib import Path
 from stereotrack.cli.arguments import tcp_port
 from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
 from stereotrack.cli.record_option import add_alternate_argument, add_record_argument, recording
+from stereotrack.cli.ros2_option import add_ros2_arguments, check_ros2_arguments, ros2_bridge
 from stereotrack.cli.rsi_matrix import register_matrix
 
 __all__ = ["register"]
@@ -215,6 +216,7 @@ def _cell_options(p: argparse.ArgumentParser, duration: float) -> None:
     add_realtime_arguments(p, who="the server and both emulated robots")
     add_record_argument(p)
     add_alternate_argument(p)
+    add_ros2_arguments(p)
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -309,6 +311,7 @@ def _run_cell(args: argparse.Namespace, live_every: int, demo: bool = False) -> 
     if args.reply_samples is not None:
         output_file(args.reply_samples, "--reply-samples")
     view = getattr(args, "view", False)
+    check_ros2_arguments(args)
     printed = [-1]
     with ExitStack() as stack:
         to_viewer = stack.enter_context(_viewer(args)) if view else None
@@ -328,8 +331,9 @@ def _run_cell(args: argparse.Namespace, live_every: int, demo: bool = False) -> 
                             busy_cores=getattr(args, "busy_cores", 0),
                             echo_block_s=getattr(args, "echo_block_s", None))
         rec = stack.enter_context(recording(args, f"rsi {args.rsi_command}", config))
+        bridge = stack.enter_context(ros2_bridge(args))
         report = run_cell(config, on_live=live, live_interval_s=0.05 if view else 1.0,
-                          recorder=rec)
+                          recorder=rec, ros2=bridge, ros2_target=args.target == "ros2")
     flush_repeated_warnings()
     print(report.format_text(timing_as_information=demo))
     if args.stats_json is not None:

@@ -12,6 +12,7 @@ soak waits on, never a file's size):
     commit:  head += 1 (after the row was written at that offset)
     push:    reserve, rows[head % capacity] = values, commit
     drain:   rows[tail % capacity .. head % capacity]; tail = head
+    take_latest: rows[(head - 1) % capacity]; tail = head
 
 The real-time taps (:mod:`stereotrack.recording.taps`) write their row straight into its slot
 of the shared buffer with one ``struct.pack_into`` between :meth:`SharedRing.reserve` and
@@ -171,6 +172,18 @@ class SharedRing:
         idx = (np.arange(tail, tail + n) % self.capacity)
         out = self._rows[idx].copy()
         self._header[_TAIL] = tail + n
+        return out
+
+    def take_latest(self) -> np.ndarray | None:
+        """A copy of the newest record pushed since the last take (None: none), which frees
+        every row before it too: a consumer that wants only the latest value (a target), at
+        the cost of two header reads when nothing came."""
+        hdr = self._hdr
+        head = hdr[_HEAD]
+        if head == hdr[_TAIL]:
+            return None
+        out = self._rows[(head - 1) % self.capacity].copy()
+        hdr[_TAIL] = head
         return out
 
     def close(self) -> None:

@@ -94,11 +94,14 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
                          stop: threading.Event | None = None, ready: Any = None,
                          image: bool = True, rt_priority: int | None = None,
                          security: Any = None, brake: Any = None,
-                         video: Any = None) -> RemoteCellRecord:
+                         video: Any = None, ros2: Any = None,
+                         target: Any = None) -> RemoteCellRecord:
     """The simulated cell listening on ``endpoint`` (module docstring); ``ready()`` is called
     once it listens and runs; ``rt_priority``: its control loop's SCHED_FIFO priority;
     ``brake``: :meth:`~stereotrack.remote.sim_cell.SimulatedCell.run_paced`'s (what the brake
-    did is then the record's ``extra["stop_outcome"]``)."""
+    did is then the record's ``extra["stop_outcome"]``); ``ros2`` (a
+    :class:`stereotrack.ros2.Ros2Bridge`) publishes both robots; ``target``: the follower's
+    target source instead of the leader's point."""
     from stereotrack.cell.dry_run import figures
     from stereotrack.remote.session import open_session
     from stereotrack.remote.sim_cell import SimulatedCell
@@ -107,13 +110,15 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
 
     stop = stop or threading.Event()
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
-    sim = SimulatedCell(cell, remote)
+    sim = SimulatedCell(cell, remote, target=target)
     remote.control_clock = sim.robot_clock  # the robots' clock (remote_input's docstring)
     session = open_session(listen=(endpoint,), security=security)
     try:
         watch = _watch(session, security)
         recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image,
                                        video=video)
+        if ros2 is not None:
+            ros2.attach(sim.sessions.follower, sim.sessions.leader)
         with link:
             if ready is not None:
                 ready()
@@ -151,7 +156,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                     duration_s: float | None = None, local: bool = False,
                     image: bool = True, realtime: Any = None,
                     security: Any = None, video: Any = None,
-                    recorder: Any = None) -> dict[str, Any]:
+                    recorder: Any = None, ros2: Any = None,
+                    target: Any = None) -> dict[str, Any]:
     """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
     or the simulated one) driven from the station over the link (``security``: module
     docstring), until SIGINT/SIGTERM or ``duration_s``. Returns the run's summary (as JSON-able
@@ -160,7 +166,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     settings (the simulated cell's control loop takes the priority); ``video``: a
     :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image); ``recorder`` (a
     :class:`~stereotrack.recording.Recorder`, robots over RSI only): both robots and the video
-    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`)."""
+    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`); ``ros2`` and
+    ``target``: :func:`serve_simulated_cell`'s."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 
@@ -170,7 +177,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
             rec = serve_simulated_cell(
                 cell, endpoint, duration_s=duration_s, stop=stop, image=image,
                 brake=stop, rt_priority=None if realtime is None else realtime.rt_priority,
-                security=security, video=video,
+                security=security, video=video, ros2=ros2, target=target,
                 ready=lambda: print(f"stereotrack cell run: simulated cell on {endpoint} "
                                     f"({'mutual TLS' if security else 'INSECURE'})",
                                     flush=True))
@@ -204,7 +211,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
 
         summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,
                            on_sessions=wire, realtime=realtime, recorder=recorder,
-                           on_recording=record_video)
+                           on_recording=record_video, ros2=ros2, target=target)
     finally:
         watch.close()
         session.close()

@@ -42,9 +42,11 @@ BRAKE_LIMIT_S = 10.0
 
 class SimulatedCell:
     """Args: cell: the cell file; operator: the leader's operator input; estimate: the
-    follower's target estimate (:data:`stereotrack.cell.assemble.ESTIMATES`)."""
+    follower's target estimate (:data:`stereotrack.cell.assemble.ESTIMATES`); target: a target
+    source instead (:func:`~stereotrack.cell.assemble.assemble`'s)."""
 
-    def __init__(self, cell: CellFile, operator: Any, estimate: str = "commanded") -> None:
+    def __init__(self, cell: CellFile, operator: Any, estimate: str = "commanded",
+                 target: Any = None) -> None:
         from stereotrack.rsi.emulation.emulator import build_emulated_robot
 
         if cell.follower.cycle_ms != cell.leader.cycle_ms:
@@ -52,7 +54,8 @@ class SimulatedCell:
         self.cell = cell
         self.operator = operator
         self.estimate = estimate
-        self.sessions: CellSessions = assemble(cell, operator, estimate=estimate, local=True)
+        self.sessions: CellSessions = assemble(cell, operator, estimate=estimate, local=True,
+                                               target=target)
         self.follower = build_emulated_robot(emulator_config(cell.follower), cell.follower.model)
         self.leader = build_emulated_robot(dataclasses.replace(
             emulator_config(cell.leader), ipoc_start=7_000_000), cell.leader.model)
@@ -66,6 +69,7 @@ class SimulatedCell:
     def step(self, t_s: float) -> bool:
         """One cycle at server time t_s; False once an emulated robot stopped (a stopped one
         sends no more, as RSI off)."""
+        self.sessions.follower.source.poll(t_s)  # as the server does between datagrams
         for emu, session, at in ((self.leader, self.sessions.leader, self._l_at),
                                  (self.follower, self.sessions.follower, self._f_at)):
             if emu.stopped:

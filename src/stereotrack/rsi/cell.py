@@ -386,9 +386,12 @@ def _report_dict(r: EmulatorReport) -> dict[str, Any]:
 
 def run_cell(config: CellConfig,
              on_live: Callable[[LiveFigures], None] | None = None,
-             live_interval_s: float = 1.0, recorder: Any = None) -> CellReport:
+             live_interval_s: float = 1.0, recorder: Any = None, ros2: Any = None,
+             ros2_target: bool = False) -> CellReport:
     """Run the cell (module docstring) and return everything measured; ``recorder`` (a
-    :class:`stereotrack.recording.Recorder`) records the server's robots."""
+    :class:`stereotrack.recording.Recorder`) records the server's robots; ``ros2`` (a
+    :class:`stereotrack.ros2.Ros2Bridge`) publishes them; ``ros2_target``: the follower points
+    at the target a ROS 2 node publishes (the leader still answered and published)."""
     T = config.cycle_ms / 1e3
     settings = ServeSettings(
         listen=("127.0.0.1", 0), leader_listen=("127.0.0.1", 0), mode=config.mode,
@@ -423,6 +426,10 @@ def run_cell(config: CellConfig,
             recorder.attach_server(server)
         targets = {"follower": server.endpoint.address,
                    "leader": server.session.source.endpoint.address}  # type: ignore[attr-defined]
+        if ros2 is not None:
+            if ros2_target:  # the leader's source polled inside it, its answers unchanged
+                server.session.source = ros2.target_source(inner=server.session.source)
+            ros2.attach_server(server)
         try:
             follower_echo: tuple[Any, ...] = ()  # (echo address, block starts) for the follower
             if config.echo_block_s is not None:  # first: the follower needs its address

@@ -82,6 +82,8 @@ class LeaderRsiTarget:
         """Called with (datagram, its arrival [perf_counter s], reply latency ns or None, tool
         point or None) after each answer and its forward kinematics (a recording; it must not
         block)."""
+        self.publisher: Any = None
+        """The same, for live publishing (the ROS 2 bridge's tap), beside a recording's."""
 
     def poll(self, t_s: float) -> None:
         """Answer what has arrived, each answer sent before its forward kinematics is run."""
@@ -101,11 +103,15 @@ class LeaderRsiTarget:
                 self.reply_ns.add(t_ready - t0)
             t_s = time.perf_counter()
             self._update(msg, t_s)
-            if self.recorder is not None:  # the arrival on this clock, as the follower's
+            if self.recorder is not None or self.publisher is not None:
                 state = self._state if self._t_fresh == t_s else None
-                t_arrival = t_s - max(0, time.time_ns() - t0) * 1e-9
-                self.recorder(msg, t_arrival, t_ready - t0 if sent else None,
-                              None if state is None else state.p_m)
+                t_arrival = t_s - max(0, time.time_ns() - t0) * 1e-9  # as the follower's
+                args = (msg, t_arrival, t_ready - t0 if sent else None,
+                        None if state is None else state.p_m)
+                if self.recorder is not None:
+                    self.recorder(*args)
+                if self.publisher is not None:
+                    self.publisher(*args)
 
     def handle(self, data: bytes, address: tuple[str, int], t_s: float) -> bytes | None:
         """Take one datagram; returns the zero-correction answer (None: do not answer)."""

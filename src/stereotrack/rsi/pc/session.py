@@ -196,6 +196,9 @@ class FollowerSession:
         self.recorder: Callable[[FollowerSession], None] | None = None
         """Called with the session after each :meth:`finish`, outside the lock (a recording:
         :mod:`stereotrack.recording.taps`; it must not block)."""
+        self.publisher: Callable[[FollowerSession], None] | None = None
+        """The same, for live publishing (the ROS 2 bridge's tap: :mod:`stereotrack.ros2.
+        bridge`), beside a recording's."""
         self.target_used: TargetState | None = None
         """The target of the controller's latest step (None: none yet, or a planner)."""
 
@@ -246,6 +249,8 @@ class FollowerSession:
             last = self.last
         if self.recorder is not None:
             self.recorder(self)
+        if self.publisher is not None:
+            self.publisher(self)
         if self.after_finish is not None and last is not None:
             self.after_finish(last.t_s)
 
