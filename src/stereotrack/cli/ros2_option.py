@@ -81,14 +81,14 @@ def ros2_options(args: argparse.Namespace) -> Any:
 
 
 def _check_extra() -> None:
-    import importlib.util
-
     from stereotrack.errors import StereotrackError
     from stereotrack.extra_install import install_command
 
-    if importlib.util.find_spec("cyclonedds") is None:
+    try:
+        import cyclonedds  # noqa: F401 - only whether it imports (its C library loads)
+    except ImportError:
         raise StereotrackError(f"--ros2 needs the extra 'ros2': install it with "
-                               f"{install_command('ros2')}")
+                               f"{install_command('ros2')}") from None
 
 
 @contextmanager
