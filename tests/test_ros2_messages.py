@@ -147,3 +147,14 @@ def test_every_top_level_type_has_a_case_and_the_ros_type_name():
 def test_stamp_of_splits_nanoseconds():
     assert m.stamp_of(1_766_400_000_123_456_789) == m.Time(1_766_400_000, 123_456_789)
     assert m.stamp_of(0) == m.Time(0, 0)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_fast_encoders_write_cyclones_own_bytes(case):
+    """stereotrack.ros2.cdr against Cyclone's serializer (the types without one: the same)."""
+    msg = CASES[case]
+    generic = type(msg).__idl__.serialize(msg)
+    assert msg.serialize() == generic
+    assert type(msg).deserialize(msg.serialize()).serialize() == generic
+    assert msg.serialize(use_version_2=True) == type(msg).__idl__.serialize(
+        msg, use_version_2=True)  # not ours: Cyclone's

@@ -11,6 +11,10 @@ wall clock.
 Messages: sensor_msgs/JointState, geometry_msgs/PointStamped, TransformStamped, TwistStamped,
 tf2_msgs/TFMessage, std_msgs/String, Float64, Bool, diagnostic_msgs/DiagnosticArray (with
 DiagnosticStatus and KeyValue), and what they nest.
+
+The types the bridge writes every cycle (JointState, PointStamped, Float64, TFMessage) encode
+through :mod:`stereotrack.ros2.cdr` (the same bytes, several times faster); any other encoding
+asked (a big-endian one, XCDR2) goes through Cyclone's own serializer.
 """
 
 # no `from __future__ import annotations`: Cyclone resolves the field types at run time
@@ -18,6 +22,8 @@ from dataclasses import dataclass, field
 
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32
+
+from stereotrack.ros2 import cdr
 
 __all__ = ["ROS_TYPES", "Bool", "DiagnosticArray", "DiagnosticStatus", "Float64", "Header",
            "JointState", "KeyValue", "LEVEL_ERROR", "LEVEL_OK", "LEVEL_STALE",
@@ -54,6 +60,11 @@ class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
     """rad/s; empty: not known."""
     effort: sequence[float64] = field(default_factory=list)
 
+    def serialize(self, buffer=None, endianness=None, use_version_2=None):  # noqa: ANN001, ANN201
+        if buffer is None and endianness is None and not use_version_2:
+            return cdr.joint_state_bytes(self)
+        return super().serialize(buffer, endianness, use_version_2)
+
 
 @dataclass
 class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
@@ -67,6 +78,11 @@ class PointStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PointStamped_"
     header: Header = field(default_factory=Header)
     point: Point = field(default_factory=Point)
     """m, in ``header.frame_id``."""
+
+    def serialize(self, buffer=None, endianness=None, use_version_2=None):  # noqa: ANN001, ANN201
+        if buffer is None and endianness is None and not use_version_2:
+            return cdr.point_stamped_bytes(self)
+        return super().serialize(buffer, endianness, use_version_2)
 
 
 @dataclass
@@ -103,6 +119,11 @@ class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformS
 class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
     transforms: sequence[TransformStamped] = field(default_factory=list)
 
+    def serialize(self, buffer=None, endianness=None, use_version_2=None):  # noqa: ANN001, ANN201
+        if buffer is None and endianness is None and not use_version_2:
+            return cdr.tf_message_bytes(self)
+        return super().serialize(buffer, endianness, use_version_2)
+
 
 @dataclass
 class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
@@ -112,6 +133,11 @@ class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
 @dataclass
 class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
     data: float64 = 0.0
+
+    def serialize(self, buffer=None, endianness=None, use_version_2=None):  # noqa: ANN001, ANN201
+        if buffer is None and endianness is None and not use_version_2:
+            return cdr.float64_bytes(self)
+        return super().serialize(buffer, endianness, use_version_2)
 
 
 @dataclass
