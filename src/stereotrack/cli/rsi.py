@@ -111,6 +111,7 @@ def _register_serve(rsi: argparse._SubParsersAction) -> None:
                    help="the leader's RSI ethernet XML (default: the follower's context)")
     add_realtime_arguments(s, who="the server")
     add_record_argument(s)
+    add_ros2_arguments(s, target=False)
     s.set_defaults(func=_serve)
 
 
@@ -243,10 +244,14 @@ def _serve(args: argparse.Namespace) -> int:
         leader_estimate=args.leader_estimate,
         leader_ethernet_config=args.leader_ethernet_config,
         **dataclasses.asdict(realtime_settings(args)), apply_decimals=args.apply_decimals)
-    with open_server(settings) as server, recording(args, "rsi serve", settings) as rec:
+    check_ros2_arguments(args)
+    with open_server(settings) as server, recording(args, "rsi serve", settings) as rec, \
+            ros2_bridge(args) as bridge:
         host, port = server.endpoint.address
         if rec is not None:
             rec.attach_server(server)
+        if bridge is not None:
+            bridge.attach_server(server)
         summary = server.run(on_start=lambda: print(  # once it runs (Ctrl-C brakes from here)
             f"stereotrack rsi serve: listening on {host}:{port}", file=sys.stderr, flush=True))
         if rec is not None:
