@@ -22,6 +22,7 @@ NEEDS: dict[str, re.Pattern[str]] = {
     "remote": re.compile(r"--remote\b|stereotrack station\b"),
     "bench": re.compile(r"stereotrack bench\b"),
     "study": re.compile(r"stereotrack study\b"),
+    "ros2": re.compile(r"--ros2\b"),
 }
 """Extra -> what in a guide's command line needs it."""
 
