@@ -220,3 +220,36 @@ def test_bad_targets_are_dropped_counted_and_never_followed(participant):
         p = sim.sessions.follower.target_used
         assert p is None or np.all(np.isfinite(p.p_m))
     assert bridge.report is not None and bridge.report.target_in["dropped"]["flood"] >= 10
+
+
+def test_cell_run_simulated_ros2_follows_a_published_target(participant, monkeypatch, capsys):
+    """The command line end to end: ``cell run --simulated --ros2 --target ros2``, a target
+    published here every 20 ms while it runs; its configuration from CYCLONEDDS_URI."""
+    import json
+
+    from stereotrack.cli.main import main
+
+    monkeypatch.setenv("CYCLONEDDS_URI", CONFIG)
+    writer = target_writer(participant)
+    done = threading.Event()
+
+    def publish() -> None:
+        while not done.is_set():
+            writer.write(point(P_WORLD))
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        status = main(["cell", "run", "--simulated", "--ros2", "--ros-domain", str(DOMAIN),
+                       "--target", "ros2", "--duration-s", "2"])
+    finally:
+        done.set()
+        thread.join(5.0)
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    figures = json.loads(out[out.index("{"):])
+    assert figures["faults"] == [] and figures["cycles"] == 500
+    target = figures["follower"]["leader"]["ros2_target"]  # the source's counters
+    assert target["rows_taken"] > 0 and target["taken"] == target["received"] > 0
+    assert "ROS 2: published" in err and "/stereotrack/target_in:" in err
