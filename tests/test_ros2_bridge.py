@@ -44,6 +44,7 @@ CONFIG = loopback_config()
 KINDS = {topics.joint_states("follower"): m.JointState,
          topics.joint_states("leader"): m.JointState, topics.TF: m.TFMessage,
          topics.TF_STATIC: m.TFMessage, topics.TARGET: m.PointStamped,
+         topics.TARGET_MEASURED: m.PointStamped,
          topics.POINTING_ERROR: m.Float64, topics.DIAGNOSTICS: m.DiagnosticArray}
 P_WORLD = (2.9, 0.3, 1.5)
 """The external target: in front of the follower's camera, near the leader's tool."""

@@ -2,13 +2,14 @@
 target ring out (extra ``ros2``).
 
 Every ``poll_s`` (or at once on a message of the bridge's) it drains each robot's ring and
-writes, per row, the robot's ``joint_states`` and, for the follower's rows, the target and the
-pointing error (:mod:`stereotrack.ros2.cycle_messages`); ``/tf`` at ``tf_rate_hz`` from the
-newest rows (:mod:`stereotrack.ros2.tf_tree`); ``/diagnostics`` at ``diagnostics_hz``
-(:mod:`stereotrack.ros2.diagnostics`); ``/tf_static`` once, transient local. It takes the
-external target's samples, filters them (:mod:`stereotrack.ros2.target_filter`) and pushes
-those taken into the target ring with their arrival time. One DDS participant in
-``options.domain_id``, every topic under ``options.namespace``.
+writes, per row, the robot's ``joint_states`` and, for the follower's rows, the target
+(estimated and measured) and the pointing error (:mod:`stereotrack.ros2.cycle_messages`);
+``/tf`` at ``tf_rate_hz`` from the newest rows (:mod:`stereotrack.ros2.tf_tree`);
+``/diagnostics`` at ``diagnostics_hz`` (:mod:`stereotrack.ros2.diagnostics`); ``/tf_static``
+once, transient local. It takes the external target's samples, filters them
+(:mod:`stereotrack.ros2.target_filter`) and pushes those taken into the target ring with their
+arrival time. One DDS participant in ``options.domain_id``, every topic under
+``options.namespace``.
 
 Encoding runs here, never in the server's process, so the RSI answer pays nothing for it but
 the tap's copy into the ring. Placed at ``options.nice`` and off the server's CPU; SIGINT and
@@ -100,6 +101,7 @@ class _Bridge:
         self._writer(topics.TF, m.TFMessage)
         self._writer(topics.TF_STATIC, m.TFMessage)
         self._writer(topics.TARGET, m.PointStamped)
+        self._writer(topics.TARGET_MEASURED, m.PointStamped)
         self._writer(topics.POINTING_ERROR, m.Float64)
         self._writer(topics.DIAGNOSTICS, m.DiagnosticArray)
         static = [t for f in self.frames.values() for t in f.static_transforms()]
@@ -162,7 +164,7 @@ class _Bridge:
                 self.publish_diagnostics()
 
     def drain(self) -> None:
-        from stereotrack.ros2.topics import POINTING_ERROR, TARGET, joint_states
+        from stereotrack.ros2.topics import POINTING_ERROR, TARGET, TARGET_MEASURED, joint_states
 
         for s in self.spec.streams:
             rows = self.rings[s.role].drain()
@@ -181,6 +183,9 @@ class _Bridge:
                     if point is not None:
                         self._write(TARGET, point)
                         self._p_target = (point.point.x, point.point.y, point.point.z)
+                    measured = mk.target(row, measured=True)
+                    if measured is not None:
+                        self._write(TARGET_MEASURED, measured)
                     err = mk.pointing_error(row)
                     if err is not None:
                         self._write(POINTING_ERROR, err)

@@ -8,7 +8,7 @@
 
   empty where not known (the first row, a monitored leader, which is not commanded);
 * :meth:`CycleMessages.target` and :meth:`CycleMessages.pointing_error`: the follower's
-  estimated target as ``geometry_msgs/PointStamped`` in ``world``
+  estimated (or measured) target as ``geometry_msgs/PointStamped`` in ``world``
   (``p_world = T_world_base p_base``: rows carry it in the follower's base frame) and the
   pointing error as ``std_msgs/Float64`` in degrees (None: the row has none);
 * :func:`tf_message`: :class:`~stereotrack.ros2.tf_tree.FrameTransform` values as a
@@ -77,14 +77,16 @@ class CycleMessages:
             self._prev = (t, cmd)
         return JointState(Header(stamp_of(self.t_ns(t)), ""), self.joint_names, q, velocity, [])
 
-    def target_world_m(self, row: Sequence[float]) -> np.ndarray | None:
-        p = np.asarray(row[self.layout.P_ESTIMATED], dtype=float)
+    def target_world_m(self, row: Sequence[float], measured: bool = False) -> np.ndarray | None:
+        L = self.layout
+        p = np.asarray(row[L.P_MEASURED if measured else L.P_ESTIMATED], dtype=float)
         if not np.all(np.isfinite(p)):
             return None
         return self._R @ p + self._t
 
-    def target(self, row: Sequence[float]) -> PointStamped | None:
-        p = self.target_world_m(row)
+    def target(self, row: Sequence[float], measured: bool = False) -> PointStamped | None:
+        """The estimated target (the controller's), or the measured one."""
+        p = self.target_world_m(row, measured)
         if p is None:
             return None
         return PointStamped(Header(stamp_of(self.t_ns(float(row[self.layout.T_S]))), WORLD),

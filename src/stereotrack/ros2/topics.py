@@ -7,9 +7,9 @@ its own; a ROS node remaps it back where wanted). Names follow ROS 2's rules: to
 letters, digits and underscores, not starting with a digit, separated by single slashes.
 
 Published (:data:`PUBLISHED`): each robot's ``joint_states``, ``/tf`` and ``/tf_static``, the
-target, the pointing error, ``/diagnostics``; subscribed: ``/stereotrack/target_in``
-(:data:`TARGET_IN`). :data:`LATCHED` are transient local (a late subscriber gets the last
-message): ``/tf_static`` and each ``robot_description``.
+target (estimated and measured), the pointing error, ``/diagnostics``; subscribed:
+``/stereotrack/target_in`` (:data:`TARGET_IN`). :data:`LATCHED` are transient local (a late
+subscriber gets the last message): ``/tf_static`` and each ``robot_description``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ import re
 
 from stereotrack.errors import InvalidInputError
 
-__all__ = ["DIAGNOSTICS", "LATCHED", "POINTING_ERROR", "PUBLISHED", "TARGET", "TARGET_IN", "TF",
+__all__ = ["DIAGNOSTICS", "LATCHED", "POINTING_ERROR", "PUBLISHED", "TARGET", "TARGET_IN",
+           "TARGET_MEASURED", "TF",
            "TF_STATIC", "check_namespace", "dds_topic", "joint_states", "robot_description",
            "ros_name"]
 
@@ -27,6 +28,9 @@ TF_STATIC = "/tf_static"
 TARGET = "/stereotrack/target"
 """The follower's target as its controller used it (estimated), ``geometry_msgs/PointStamped``
 in ``world``."""
+TARGET_MEASURED = "/stereotrack/target_measured"
+"""The target as measured (before an estimate: the leader's tool point from its measured
+joints), ``geometry_msgs/PointStamped`` in ``world``."""
 POINTING_ERROR = "/stereotrack/pointing_error_deg"
 """The angle between the camera's axis and the target (deg), ``std_msgs/Float64``."""
 DIAGNOSTICS = "/diagnostics"
@@ -46,7 +50,7 @@ def robot_description(role: str) -> str:
 
 
 PUBLISHED = (joint_states("follower"), joint_states("leader"), TF, TF_STATIC, TARGET,
-             POINTING_ERROR, DIAGNOSTICS)
+             TARGET_MEASURED, POINTING_ERROR, DIAGNOSTICS)
 LATCHED = frozenset({TF_STATIC, robot_description("follower"), robot_description("leader")})
 
 
