@@ -254,3 +254,30 @@ def test_cell_run_simulated_ros2_follows_a_published_target(participant, monkeyp
     target = figures["follower"]["leader"]["ros2_target"]  # the source's counters
     assert target["rows_taken"] > 0 and target["taken"] == target["received"] > 0
     assert "ROS 2: published" in err and "/stereotrack/target_in:" in err
+
+
+def test_a_killed_bridge_leaves_the_follower_holding_and_the_cell_running(participant):
+    import signal
+
+    writer = target_writer(participant)
+    bridge = Ros2Bridge(Ros2Options(domain_id=DOMAIN, config=CONFIG))
+    try:
+        source = bridge.target_source()
+        sim = simulated_cell(target=source)
+        bridge.attach(sim.sessions.follower, sim.sessions.leader)
+        wait_for("the bridge's target reader", lambda: writer.get_publication_matched_status()
+                 .current_count >= 1)
+        writer.write(point(P_WORLD))
+        wait_for("the first target", lambda: (source.poll(0.0), source.position_at(0.0))[1]
+                 is not None)
+        os.kill(bridge._proc.pid, signal.SIGKILL)
+        wait_for("the bridge's end", lambda: not bridge.alive)
+        cycles = sim.cycles
+        sim.run_paced(0.5, threading.Event(), on_cycle=lambda: writer.write(point(P_WORLD)))
+        assert sim.cycles == cycles + 125 and not sim.faults()
+        assert sim.sessions.follower.watchdog.state in (WatchdogState.STALE,
+                                                        WatchdogState.WAITING)
+        assert bridge.target_counts() == {}
+    finally:
+        report = bridge.close()
+    assert report is None
