@@ -217,7 +217,7 @@ def test_bad_targets_are_dropped_counted_and_never_followed(participant):
         assert bridge.alive
         sim.run_paced(0.2, threading.Event())
         counts = bridge.target_counts()
-        assert counts["taken"] <= 1 + 9  # the flood's first window - 1 samples at most
+        assert counts["taken"] <= 1 + 49  # the flood's first window - 1 samples at most
         p = sim.sessions.follower.target_used
         assert p is None or np.all(np.isfinite(p.p_m))
     assert bridge.report is not None and bridge.report.target_in["dropped"]["flood"] >= 10

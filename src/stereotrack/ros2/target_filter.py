@@ -43,11 +43,12 @@ DROP_REASONS = ("flood", "non_finite", "unknown_frame", "reordered")
 
 class TargetFilter:
     """Args: frames: frame name -> T_base_frame (4x4); max_rate_hz: the fastest publisher
-    followed; window: samples the rate is judged over; calm_s: how long a flood's end must
-    last before samples are taken again."""
+    followed; window: samples the rate is judged over (50: a burst of a few dozen, as an rclpy
+    loop makes when it catches up, is no flood; a 10 kHz flood is seen within 5 ms); calm_s: how
+    long a flood's end must last before samples are taken again."""
 
     def __init__(self, frames: dict[str, Any], *, max_rate_hz: float = 2000.0,
-                 window: int = 10, calm_s: float = 0.25) -> None:
+                 window: int = 50, calm_s: float = 0.25) -> None:
         if not (math.isfinite(max_rate_hz) and max_rate_hz > 0):
             raise InvalidInputError("max_rate_hz", "a finite rate > 0 Hz", f"{max_rate_hz}")
         if not (isinstance(window, int) and window >= 2):
