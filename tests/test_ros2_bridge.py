@@ -8,6 +8,7 @@ Jazzy wheels in a venv of their own) are not in these tests."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import threading
@@ -45,6 +46,8 @@ KINDS = {topics.joint_states("follower"): m.JointState,
          topics.joint_states("leader"): m.JointState, topics.TF: m.TFMessage,
          topics.TF_STATIC: m.TFMessage, topics.TARGET: m.PointStamped,
          topics.TARGET_MEASURED: m.PointStamped,
+         topics.robot_description("follower"): m.String,
+         topics.robot_description("leader"): m.String,
          topics.POINTING_ERROR: m.Float64, topics.DIAGNOSTICS: m.DiagnosticArray}
 P_WORLD = (2.9, 0.3, 1.5)
 """The external target: in front of the follower's camera, near the leader's tool."""
@@ -148,6 +151,10 @@ def test_every_published_kind_arrives_all_the_follower_joint_states(participant)
     assert target.header.frame_id == "world" and math.isfinite(target.point.x)
     errors = [s.data for s in readers[topics.POINTING_ERROR].samples]
     assert all(map(math.isfinite, errors)) and 0.0 <= errors[-1] < 180.0
+    for role in ("follower", "leader"):
+        urdf = readers[topics.robot_description(role)].samples[0].data
+        assert "<robot" in urdf and 'name="link_6"' in urdf
+        assert ("<mesh" in urdf) == (importlib.util.find_spec("rtbdata") is not None)
     names = {st.name for s in readers[topics.DIAGNOSTICS].samples for st in s.status}
     assert names == {"stereotrack/follower", "stereotrack/leader"}
 

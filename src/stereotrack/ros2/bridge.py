@@ -82,10 +82,12 @@ class Ros2Bridge:
         self._rings[role] = ring
         fid = getattr(robot, "_frame_id", None)
         camera = None if fid is None or not target else str(robot.model.frames[fid].name)
+        from stereotrack.ros2.robot_description import robot_description
+
         self._streams.append(BridgeStream(role, ring.spec, robot.n_joints,
                                           tuple(robot.joint_names), robot.model,
                                           np.asarray(robot.T_world_base, dtype=float).copy(),
-                                          camera, target))
+                                          camera, target, robot_description(str(robot.name))))
         return ring
 
     def attach(self, follower: Any, leader: Any = None) -> None:

@@ -6,7 +6,8 @@ writes, per row, the robot's ``joint_states`` and, for the follower's rows, the 
 (estimated and measured) and the pointing error (:mod:`stereotrack.ros2.cycle_messages`);
 ``/tf`` at ``tf_rate_hz`` from the newest rows (:mod:`stereotrack.ros2.tf_tree`);
 ``/diagnostics`` at ``diagnostics_hz`` (:mod:`stereotrack.ros2.diagnostics`); ``/tf_static``
-once, transient local. It takes the external target's samples, filters them
+and each robot's ``robot_description`` (:mod:`stereotrack.ros2.robot_description`) once,
+transient local. It takes the external target's samples, filters them
 (:mod:`stereotrack.ros2.target_filter`) and pushes those taken into the target ring with their
 arrival time. One DDS participant in ``options.domain_id``, every topic under
 ``options.namespace``.
@@ -106,6 +107,11 @@ class _Bridge:
         self._writer(topics.DIAGNOSTICS, m.DiagnosticArray)
         static = [t for f in self.frames.values() for t in f.static_transforms()]
         self._write(topics.TF_STATIC, tf_message(static, time.time_ns()))
+        for s in spec.streams:
+            if s.description:
+                name = topics.robot_description(s.role)
+                self._writer(name, m.String)
+                self._write(name, m.String(s.description))
         self.filter: TargetFilter | None = None
         self.target_ring: SharedRing | None = None
         self._reader: Any = None

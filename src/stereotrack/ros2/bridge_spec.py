@@ -67,6 +67,8 @@ class BridgeStream(NamedTuple):
     camera_frame: str | None
     target: bool
     """The rows carry the follower's target and pointing error."""
+    description: str = ""
+    """Its ``robot_description`` (URDF text; "": none published)."""
 
 
 class BridgeSpec(NamedTuple):
