@@ -79,3 +79,13 @@ def test_without_cyclonedds_everything_imports_and_ros2_names_the_install_comman
     assert done.returncode not in (0,), done.stderr
     assert "the extra 'ros2'" in done.stderr and "pip install" in done.stderr, done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_the_bridge_configuration_adds_eprosimas_compatibility_last():
+    from stereotrack.ros2.cyclone_config import EPROSIMA_COMPAT, bridge_config
+
+    assert bridge_config(None, None) == EPROSIMA_COMPAT
+    assert bridge_config(None, None, eprosima_compat=False) is None
+    assert bridge_config("<a/>", "file:///x.xml") == "<a/>," + EPROSIMA_COMPAT
+    assert bridge_config(None, "file:///x.xml") == "file:///x.xml," + EPROSIMA_COMPAT
+    assert bridge_config(None, "", eprosima_compat=False) is None

@@ -2,7 +2,7 @@
 PyPI's third-party wheels) in a venv of its own per distribution that this test makes once
 (``.venv-ros2-<distro>``: the wheels' .pth restarts every Python process of their venv, so
 never this project's). Kilted's type information needs Cyclone's IgnoreTypeInformation for
-eProsima (``loopback_config(ignore_type_information=True)``). Over loopback
+eProsima, which the bridge adds to any configuration by default. Over loopback
 (Cyclone bound to lo; ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on the ROS side), from
 ``cell run --simulated --ros2 --target ros2``: the node receives every published kind it has a
 message package for (no tf2_msgs wheel: /tf is not checked here), and its target, published from
@@ -69,8 +69,7 @@ def test_an_rclpy_node_receives_the_cell_and_drives_the_follower(ros_python, mon
         line = probe.stdout.readline()  # its endpoints exist (or it failed)
         if line.strip() != "ready":
             pytest.fail(f"the rclpy probe did not start: {line} {probe.stderr.read()[-2000:]}")
-        monkeypatch.setenv("CYCLONEDDS_URI", loopback_config(
-            ignore_type_information=distro == "kilted"))
+        monkeypatch.setenv("CYCLONEDDS_URI", loopback_config())  # the bridge adds the rest
         status = main(["cell", "run", "--simulated", "--ros2", "--ros-domain", str(DOMAIN),
                        "--target", "ros2", "--duration-s", "5"])
         out, err = capsys.readouterr()

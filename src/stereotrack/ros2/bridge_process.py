@@ -81,7 +81,13 @@ class _Bridge:
 
         self.spec = spec
         opts = spec.options
-        self._domain = Domain(opts.domain_id, opts.config) if opts.config else None
+        import os
+
+        from stereotrack.ros2.cyclone_config import bridge_config
+
+        config = bridge_config(opts.config, os.environ.get("CYCLONEDDS_URI"),
+                               eprosima_compat=opts.eprosima_compat)
+        self._domain = Domain(opts.domain_id, config) if config else None
         self.participant = DomainParticipant(opts.domain_id)
         self.published: Counter[str] = Counter()
         self._writers: dict[str, Any] = {}

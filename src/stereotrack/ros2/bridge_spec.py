@@ -28,6 +28,9 @@ class Ros2Options:
     config: str | None = None
     """A Cyclone DDS configuration (XML, or a file's URI; None: Cyclone's own, or
     ``CYCLONEDDS_URI``): :func:`stereotrack.ros2.cyclone_config.loopback_config`."""
+    eprosima_compat: bool = True
+    """Add :data:`stereotrack.ros2.cyclone_config.EPROSIMA_COMPAT` to the configuration (ROS 2
+    Kilted's nodes match only with it)."""
     tf_rate_hz: float = 50.0
     """``/tf`` (the links and the target); joint states and the target go every cycle."""
     diagnostics_hz: float = 1.0
