@@ -23,7 +23,8 @@ demo: $(STAMP)
 # two workers (pytest-xdist), each test file on one of them: the suite in about half the time
 # on two cores; a file's tests share its fixtures. Then the tests marked `alone`, by themselves
 # (the short soak: its recorder's writer runs SCHED_IDLE and starves while both cores are busy).
-# `pytest tests/FILE.py` runs one file alone.
+# `pytest tests/FILE.py` runs one file alone. tests/test_ros2_rclpy.py makes .venv-ros2-jazzy and
+# .venv-ros2-kilted once (ROS 2 wheels from PyPI, about 250 MB each; it skips without them).
 test: $(STAMP)
 	$(PY) -m ruff check src tests
 	$(PY) -m pytest -n 2 --dist loadfile -m "not alone"
@@ -34,4 +35,4 @@ lint: $(STAMP)
 	$(PY) -m ruff format --check src tests
 
 clean:
-	rm -rf $(VENV) out build src/*.egg-info
+	rm -rf $(VENV) .venv-ros2-* out build src/*.egg-info

@@ -82,7 +82,7 @@ def main() -> None:
     from stereotrack.remote.sim_cell import SimulatedCell
     from stereotrack.ros2 import Ros2Bridge, Ros2Options, loopback_config
 
-    domain_id = 100 + os.getpid() % 100
+    domain_id = 200 + os.getpid() % 30
     config = loopback_config()
     ctx = mp.get_context("spawn")
     conn, child = ctx.Pipe()

@@ -40,7 +40,9 @@ from stereotrack.rsi.pc.watchdog import WatchdogState  # noqa: E402
 
 DEADLINE_S = 60.0
 """A wait that has not seen its match or its messages by then fails (a loaded machine)."""
-DOMAIN = 100 + os.getpid() % 100
+DOMAIN = 100 + os.getpid() % 50
+"""This file's domain (100..149; the rclpy test's are 150..199: two test files at once never
+share one)."""
 CONFIG = loopback_config()
 KINDS = {topics.joint_states("follower"): m.JointState,
          topics.joint_states("leader"): m.JointState, topics.TF: m.TFMessage,

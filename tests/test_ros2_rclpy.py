@@ -25,7 +25,7 @@ pytest.importorskip("cyclonedds", reason="the extra 'ros2' (cyclonedds) is not i
 ROOT = Path(__file__).resolve().parents[1]
 DISTROS = ("jazzy", "kilted")
 PROBE = Path(__file__).with_name("ros2_rclpy_probe.py")
-DOMAIN = 100 + (os.getpid() + 50) % 100
+DOMAIN = 150 + os.getpid() % 50
 
 
 def _ros_python(distro: str) -> Path:
