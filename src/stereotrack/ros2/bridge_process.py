@@ -176,13 +176,13 @@ class _Bridge:
                 self.publish_diagnostics()
 
     def drain(self) -> None:
-        from stereotrack.ros2.topics import POINTING_ERROR, TARGET, TARGET_MEASURED, joint_states
-
+        """Each ring's new rows as messages (module docstring)."""
         for s in self.spec.streams:
             rows = self.rings[s.role].drain()
             if not len(rows):
                 continue
-            mk, diag, name = self.messages[s.role], self.diagnostics[s.role], joint_states(s.role)
+            mk, diag = self.messages[s.role], self.diagnostics[s.role]
+            name = topics.joint_states(s.role)
             for row in rows.tolist():
                 diag.add(row)
                 js = mk.joint_state(row)
@@ -193,14 +193,14 @@ class _Bridge:
                 if s.target:
                     point = mk.target(row)
                     if point is not None:
-                        self._write(TARGET, point)
+                        self._write(topics.TARGET, point)
                         self._p_target = (point.point.x, point.point.y, point.point.z)
                     measured = mk.target(row, measured=True)
                     if measured is not None:
-                        self._write(TARGET_MEASURED, measured)
+                        self._write(topics.TARGET_MEASURED, measured)
                     err = mk.pointing_error(row)
                     if err is not None:
-                        self._write(POINTING_ERROR, err)
+                        self._write(topics.POINTING_ERROR, err)
 
     def publish_tf(self) -> None:
         """The moving links at the newest joints and the target, stamped with the newest row's
