@@ -220,8 +220,9 @@ def test_bad_targets_are_dropped_counted_and_never_followed(participant):
                                      "reordered": 1}
         source.poll(0.0)
         np.testing.assert_allclose(source.position_at(0.0).p_m, P_WORLD)
-        for _ in range(2000):  # as fast as this process writes: far beyond 1 kHz
-            writer.write(point((0.0, 0.0, 5.0)))
+        t0_ns = time.time_ns()  # a 100 kHz flood by its source stamps (what the bridge
+        for k in range(2000):  # judges), whatever pace a loaded machine lets this loop keep
+            writer.write(point((0.0, 0.0, 5.0)), timestamp=t0_ns + 10_000 * k)
         wait_for("the flood seen", lambda: bridge.target_counts()["dropped"]["flood"] >= 10)
         assert bridge.alive
         sim.run_paced(0.2, threading.Event())
