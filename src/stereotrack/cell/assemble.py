@@ -6,6 +6,10 @@
                         "commanded": measured position + commanded velocity (the feedforward)
                         "kalman":    measured positions through the Kalman filter (no command)
                         "none":      measured position, P = 0
+                        "vision":    the marker measured in the follower's own camera
+                                     (:mod:`stereotrack.cell.vision_target`)
+                        "fused":     the camera and the leader's joints and commanded motion
+                                     in one filter
                       and, unless the cell file's follower.camera.level is false, the null-space
                       roll lock that keeps the camera's picture level (world up is image up)
 
@@ -34,9 +38,11 @@ from stereotrack.rsi.pc.estimated_target import EstimatedTarget
 from stereotrack.rsi.pc.factory import ServeSettings, build_session
 from stereotrack.rsi.protocol.codec import Mode
 
-__all__ = ["ESTIMATES", "OPERATOR_ACCEL_M_S2", "CellSessions", "assemble", "serve_settings"]
+__all__ = ["ESTIMATES", "OPERATOR_ACCEL_M_S2", "CellSessions", "assemble", "emulated_camera",
+           "serve_settings"]
 
-ESTIMATES = ("commanded", "kalman", "none")
+ESTIMATES = ("commanded", "kalman", "none", "vision", "fused")
+"""The follower's target estimates (module docstring); the last two need a camera."""
 OPERATOR_ACCEL_M_S2 = 2.0
 """The set-points' change is limited to this (a jump is spread over cycles)."""
 
@@ -68,8 +74,12 @@ def serve_settings(spec: RobotSpec, *, ethernet_config: Path | None = None, loca
 def assemble(cell: CellFile, operator: OperatorInput, *, estimate: str = "commanded",
              ethernet_configs: dict[str, Path] | None = None, local: bool = False,
              listen: dict[str, tuple[str, int]] | None = None, duration_s: float | None = None,
-             t0_s: float = 0.0) -> CellSessions:
-    """Both sessions (module docstring), without sockets."""
+             t0_s: float = 0.0, camera: Any = None,
+             lockstep_latency_s: float | None = None) -> CellSessions:
+    """Both sessions (module docstring), without sockets. ``vision`` and ``fused`` take the
+    follower's ``camera`` (None: the emulated one, rendered from the robots' measured joints in
+    a process of its own: :func:`emulated_camera`); ``lockstep_latency_s``: on simulated time
+    (:class:`~stereotrack.cell.vision_target.VisionTarget`)."""
     if estimate not in ESTIMATES:
         raise InvalidInputError("estimate", " or ".join(ESTIMATES), repr(estimate))
     eth = ethernet_configs or {}
@@ -92,6 +102,14 @@ def assemble(cell: CellFile, operator: OperatorInput, *, estimate: str = "comman
         source = DrivenLeaderTarget(leader, leader_robot, point)
     elif estimate == "kalman":
         source = EstimatedTarget(measured, measurement_noise_m=_noise_m(cell.leader))
+    elif estimate in ("vision", "fused"):
+        from stereotrack.cell.vision_target import VisionTarget
+
+        source = VisionTarget(camera if camera is not None else emulated_camera(cell), leader,
+                              leader_robot, point, fused=estimate == "fused",
+                              camera_period_s=1.0 / cell.camera.fps,
+                              joints_noise_m=_noise_m(cell.leader),
+                              lockstep_latency_s=lockstep_latency_s)
     else:
         source = measured
     fs = replace(serve_settings(cell.follower, ethernet_config=eth.get("follower"), local=local,
@@ -99,9 +117,24 @@ def assemble(cell: CellFile, operator: OperatorInput, *, estimate: str = "comman
                  level_camera_gain_per_s=LEVEL_GAIN_PER_S if cell.camera.level else 0.0,
                  level_roll_deg=cell.intrinsics.roll_deg)
     follower, _ = build_session(fs, source, robot=follower_robot)
+    if hasattr(source, "attach"):
+        source.attach(follower)
     # the follower's next answer is made again from each fresh leader datagram
     leader.after_finish = follower.replan
     return CellSessions(follower, leader, drive, follower_robot, leader_robot, fs, ls)
+
+
+def emulated_camera(cell: CellFile, seed: int = 0) -> Any:
+    """The follower's camera emulated (:class:`~stereotrack.vision.emulated_camera_process.
+    EmulatedCameraProcess`): the cell file's rig scaled to 640 px wide, its marker, the tracked
+    point its target point."""
+    from stereotrack.video.simulated_source import simulated_rig
+    from stereotrack.vision import tracked_point_in_marker_m
+    from stereotrack.vision.emulated_camera_process import EmulatedCameraProcess
+
+    return EmulatedCameraProcess(simulated_rig(cell), cell.marker,
+                                 tracked_point_in_marker_m(cell.marker, cell.target_point_m),
+                                 seed=seed)
 
 
 def _noise_m(spec: RobotSpec) -> float:

@@ -18,7 +18,12 @@ estimate on the same motion; the verdict table checks, each verdict with its cau
   server (the robots' late answers less the emulated controllers' own overruns, which the cause
   gives apart: a real controller has none);
 * no disagreement between the cell file, the generated controller files and the server's
-  expectations.
+  expectations;
+* with an image target (``--target vision|fused``: one run, the follower's target from the
+  marker its emulated camera measures, :mod:`stereotrack.cell.vision_target`): at least
+  ``MIN_ACCEPTED_FRACTION`` of the measured images accepted, the camera's process alive to
+  the end; the cause gives the count, the refusals by reason and the capture-to-estimate
+  latency (median, p99).
 
 The cell file's doubtful values (:mod:`stereotrack.cell.plausibility`) are shown above the
 verdicts, one line each (they do not fail it: they may be the reason a check fails).
@@ -28,7 +33,11 @@ verdicts, one line each (they do not fail it: they may be the reason a check fai
 ``max_joint_speed_ratio``, ``late_packets``, ``faults``, ``dead_man`` (``stop_time_s``,
 ``stop_distance_m``, ``braking_bound_m``, ``max_pointing_error_deg``), ``disagreements``,
 ``checks`` (name: passed), ``causes`` (name: the cause's line),
-``cell_file_warnings`` (``source:line: key: message`` each).
+``cell_file_warnings`` (``source:line: key: message`` each), ``target`` (leader, vision or
+fused: where the follower's target came from) and ``vision`` (per image run: images, measured,
+accepted, rejected and by reason, dropped, ``latency_ms`` capture to estimate and
+``latency_clock``, ``measure_ms`` detection + triangulation per pair, ``render_ms``, the
+picture's pointing error ``image_error_deg``; empty for the leader's target).
 """
 
 from __future__ import annotations
@@ -38,6 +47,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from stereotrack.cell.dry_run import RunFigures
+from stereotrack.cell.vision_target import figures_text, ms_text
 from stereotrack.rsi.emulation.run_verdict import (
     MIN_ANSWERED_FRACTION,
     Verdict,
@@ -45,9 +55,15 @@ from stereotrack.rsi.emulation.run_verdict import (
     late_text,
 )
 
-__all__ = ["FEEDFORWARD_GAIN", "CheckReport", "check_cell", "in_view_deg"]
+__all__ = ["FEEDFORWARD_GAIN", "MIN_ACCEPTED_FRACTION", "TARGET_RUNS", "CheckReport",
+           "check_cell", "in_view_deg"]
 
 FEEDFORWARD_GAIN = 2.0
+MIN_ACCEPTED_FRACTION = 0.9
+"""Of the images measured in an image run, at least this share accepted by the filter."""
+TARGET_RUNS = {"leader": ("commanded", "kalman", "none"), "vision": ("vision",),
+               "fused": ("fused",)}
+"""``--target``: the runs (target estimates) of the dry run."""
 
 
 def in_view_deg() -> float:
@@ -70,10 +86,14 @@ class CheckReport:
     files_dir: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     cell_file_warnings: tuple[str, ...] = ()
+    target: str = "leader"
+    """Where the follower's target came from (:data:`TARGET_RUNS`)."""
 
     @property
     def commanded(self) -> RunFigures | None:
-        return self.runs.get("commanded")
+        """The run the dead-man and the clearance are shown for: the commanded feedforward's
+        (the leader's target), else the image run."""
+        return self.runs.get("commanded") or next(iter(self.runs.values()), None)
 
     def verdicts(self) -> list[Verdict]:
         """Every check with its cause in one line (module docstring); the first says whether
@@ -109,8 +129,8 @@ class CheckReport:
                 + ("" if ok or not (c.late_packets or k.late_packets) else
                    f" (late answers meanwhile: commanded run {c.late_packets}, Kalman run "
                    f"{k.late_packets})")))
-        if c is not None:
-            out += self._dead_man(c, view)
+        if self.commanded is not None:  # the commanded run, or the image run
+            out += self._dead_man(self.commanded, view)
         fastest = max(runs.items(), key=lambda kv: kv[1].max_joint_speed_ratio, default=None)
         out.append(Verdict("no command beyond the speed limits", fastest is not None and all(
             r.max_joint_speed_ratio <= 1.0 for r in runs.values()), "no run" if fastest is None
@@ -120,6 +140,7 @@ class CheckReport:
         out.append(Verdict("no fault", not faulty, "none" if not faulty else
                            f"{faulty[0][0]} run: {'; '.join(faulty[0][1].faults)}"))
         out.append(self._late())
+        out += [_vision_verdict(e, r.vision) for e, r in runs.items() if r.vision is not None]
         n = len(self.disagreements)
         out.append(Verdict("cell file, controller files and server agree", not n,
                            "no disagreement" if not n else
@@ -223,11 +244,14 @@ class CheckReport:
             "leader_travel_m": {k: r.leader_travel_m for k, r in self.runs.items()},
             "checks": {v.name: v.passed for v in verdicts},
             "causes": {v.name: v.cause for v in verdicts},
+            "target": self.target,
+            "vision": {k: r.vision for k, r in self.runs.items() if r.vision is not None},
         }
 
     def format_text(self) -> str:
         lines = [f"cell check: {self.controller}, {self.duration_s:g} s per run, "
-                 f"{len(self.runs)} runs on the same scripted operator motion"]
+                 f"{len(self.runs)} run(s) on the same scripted operator motion, target "
+                 f"{self.target}"]
         lines.append(f"  {'target estimate':16s} {'max [deg]':>10s} {'RMS [deg]':>10s} "
                      f"{'clearance [m]':>14s} {'speed ratio':>12s} {'late':>5s}  faults")
         for k, r in self.runs.items():
@@ -245,6 +269,9 @@ class CheckReport:
         if c is not None:
             lines.append(f"  closest pair: {c.clearance_pair[0]} - {c.clearance_pair[1]}; the "
                          f"leader's tool travelled {c.leader_travel_m:.2f} m")
+        for k, r in self.runs.items():
+            if r.vision is not None:
+                lines.append(f"  {k}: {figures_text(r.vision)}")
         for text in self.disagreements:
             lines.append(f"  disagreement: {text}")
         if self.files_dir:
@@ -253,6 +280,24 @@ class CheckReport:
             lines.append(f"  cell file warning: {text}")
         lines += [v.line() for v in self.verdicts()]
         return "\n".join(lines)
+
+
+def _vision_verdict(estimate: str, v: dict[str, Any]) -> Verdict:
+    """At least MIN_ACCEPTED_FRACTION of the measured images accepted, the camera alive."""
+    name = (f"{estimate} run: the camera measured the marker (>= {MIN_ACCEPTED_FRACTION:.0%} of "
+            f"the measured images accepted, its process alive to the end)")
+    measured, accepted = v["measured"], v["accepted"]
+    ok = (measured > 0 and accepted >= MIN_ACCEPTED_FRACTION * measured
+          and v["camera_failed"] is None)
+    refused = ", ".join(f"{k} {n}" for k, n in v["rejections"].items())
+    cause = (f"{accepted} of {measured} measured images accepted"
+             + (f" (refused: {refused})" if refused else "")
+             + f", {v['images']} captured, {v['dropped']} dropped before measured; capture to "
+               f"estimate median / p99 {ms_text(v['latency_ms'])}"
+             + ("" if v["latency_clock"] == "wall" else " (simulated time)"))
+    if v["camera_failed"] is not None:
+        cause = f"{v['camera_failed']}; {cause}"
+    return Verdict(name, ok, cause)
 
 
 def _nan_high(x: float) -> float:
@@ -271,13 +316,15 @@ def _ratio(worse: float, better: float) -> str:
 
 def check_cell(cell: Any, duration_s: float = 60.0, *, controller: str | None = None,
                in_process: bool = False, files_dir: Any = None, seed: int = 0,
-               on_live: Any = None, record: Any = None, realtime: Any = None) -> CheckReport:
+               on_live: Any = None, record: Any = None, realtime: Any = None,
+               target: str = "leader") -> CheckReport:
     """The dry run (module docstring): the controller files generated into ``files_dir`` (a
     temporary folder when None), linted and read back against the cell file; the server takes
     its RSI contexts from the generated ethernet XML and the emulated controllers their
     settings from the generated files; then one run per estimate (``record``: the runs'
     recorders over loopback, :func:`~stereotrack.cell.dry_run.run_loopback`; ``realtime``: the
-    server's and the emulated controllers' real-time settings over loopback)."""
+    server's and the emulated controllers' real-time settings over loopback; ``target``: the
+    runs of :data:`TARGET_RUNS`)."""
     import dataclasses
     import tempfile
     from pathlib import Path
@@ -292,10 +339,13 @@ def check_cell(cell: Any, duration_s: float = 60.0, *, controller: str | None = 
         run_loopback,
     )
     from stereotrack.cell.toml_checks import problem_line
-    from stereotrack.errors import StereotrackError
+    from stereotrack.errors import InvalidInputError, StereotrackError
     from stereotrack.rsi.pc.factory import resolve_context
     from stereotrack.rsi.protocol.codec import Mode
 
+    if target not in TARGET_RUNS:
+        raise InvalidInputError("target", " or ".join(TARGET_RUNS), repr(target))
+    estimates = TARGET_RUNS[target]
     cell = _with_controller(cell, controller)
     with tempfile.TemporaryDirectory(prefix="stereotrack-cell-") as tmp:
         out = Path(files_dir) if files_dir is not None else Path(tmp)
@@ -322,13 +372,13 @@ def check_cell(cell: Any, duration_s: float = 60.0, *, controller: str | None = 
                 sentype=e.sentype, correction_tag=e.correction_tag, stop_tag=e.stop_tag,
                 mode=values.mode, holdon=e.correction_holdon)
         if in_process:
-            runs = [run_in_process(cell, duration_s, est, seed) for est in
-                    ("commanded", "kalman", "none")]
+            runs = [run_in_process(cell, duration_s, est, seed) for est in estimates]
         else:
-            runs = run_loopback(cell, duration_s, seed=seed, ethernet_configs=ethernet or None,
+            runs = run_loopback(cell, duration_s, estimates, seed=seed,
+                                ethernet_configs=ethernet or None,
                                 emulated=emulated or None, on_live=on_live, record=record,
                                 realtime=realtime)
         return CheckReport(cell.follower.controller, duration_s, {r.estimate: r for r in runs},
                            tuple(problems), str(out) if files_dir is not None else None,
                            cell_file_warnings=tuple(problem_line(cell.source, w)
-                                                    for w in cell.warnings))
+                                                    for w in cell.warnings), target=target)

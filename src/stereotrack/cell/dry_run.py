@@ -49,6 +49,9 @@ SETTLE_S = 1.0
 _STOPPED_M_S = 1e-3
 _TRACE_EVERY_S = 0.02
 SERVO_LAG_S = 0.02
+LOCKSTEP_LATENCY_S = 0.06
+"""On simulated time (:func:`run_in_process`), an image's result is taken this long after its
+capture (the emulated camera's process awaited then)."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,9 @@ class RunFigures:
     """The robots' RSI cycle."""
     cut_at_s: float | None = None
     """When the operator's input was to be cut (the dead-man), robot time."""
+    vision: dict[str, Any] | None = None
+    """An image target's figures (:meth:`~stereotrack.cell.vision_target.VisionTarget.
+    figures`: images, accepted, refused, latency); None for the leader's estimates."""
 
 
 def emulator_config(spec: RobotSpec, *, sentype: str | None = None,
@@ -162,7 +168,12 @@ def figures(cell: CellFile, sessions: CellSessions, estimate: str, controller: s
         float(max(follower.max_speed_ratio, leader.max_speed_ratio)),
         int(follower.late + leader.late), all_faults, travel,
         {"camera_roll_drift_max_deg": _roll_drift_max_deg(fr, qf)}, robots=robots,
-        period_s=cell.follower.period_s, cut_at_s=cut_at_s)
+        period_s=cell.follower.period_s, cut_at_s=cut_at_s, vision=_vision_figures(sessions))
+
+
+def _vision_figures(sessions: CellSessions) -> dict[str, Any] | None:
+    source = sessions.follower.source
+    return source.figures(SETTLE_S) if hasattr(source, "figures") else None
 
 
 def _roll_drift_max_deg(robot: Any, q: np.ndarray) -> float:
@@ -214,15 +225,24 @@ def run_in_process(cell: CellFile, duration_s: float = 20.0, estimate: str = "co
                    seed: int = 0, controller: str | None = None) -> RunFigures:
     """One run datagram by datagram (no sockets, no clocks): the leader answered first, the
     follower half a cycle later, as on loopback. Both robots must share the cycle."""
-    import dataclasses
-
-    from stereotrack.rsi.emulation.emulator import build_emulated_robot
-
     cell = _with_controller(cell, controller)
     if cell.follower.cycle_ms != cell.leader.cycle_ms:
         raise StereotrackError("run_in_process: the two robots must share the RSI cycle")
     operator = scripted_operator(cell, duration_s, seed)
-    sessions = assemble(cell, operator, estimate=estimate, local=True)
+    sessions = assemble(cell, operator, estimate=estimate, local=True,
+                        lockstep_latency_s=LOCKSTEP_LATENCY_S)
+    try:
+        return _in_process(cell, sessions, operator, duration_s, estimate)
+    finally:
+        sessions.follower.source.close()
+
+
+def _in_process(cell: CellFile, sessions: CellSessions, operator: ScriptedOperator,
+                duration_s: float, estimate: str) -> RunFigures:
+    import dataclasses
+
+    from stereotrack.rsi.emulation.emulator import build_emulated_robot
+
     f_emu = build_emulated_robot(emulator_config(cell.follower), cell.follower.model)
     l_emu = build_emulated_robot(dataclasses.replace(emulator_config(cell.leader),
                                                      ipoc_start=7_000_000), cell.leader.model)
@@ -283,7 +303,9 @@ def run_loopback(cell: CellFile, duration_s: float = 60.0,
             sessions = assemble(cell, operator, estimate=estimate, local=True,
                                 ethernet_configs=ethernet_configs, duration_s=duration_s)
             t0 = [0.0]
-            with UdpEndpoint("127.0.0.1", 0) as ep_f, UdpEndpoint("127.0.0.1", 0) as ep_l, (
+            # closing: the source's own resources (an image target's camera process)
+            with contextlib.closing(sessions.follower.source), UdpEndpoint(
+                    "127.0.0.1", 0) as ep_f, UdpEndpoint("127.0.0.1", 0) as ep_l, (
                     record(estimate) if record is not None else contextlib.nullcontext()) as rec:
                 server = RsiServer(sessions.follower, ep_f, server_options(duration_s, rt),
                                    others=((sessions.leader, ep_l),))

@@ -51,6 +51,11 @@ class CellRunSummary:
     """Where the server listened for the follower and the leader."""
     emulated: bool = False
     """The robots are emulated on this machine (``local``): the run's end is the server's."""
+    target: str = "leader"
+    """Where the follower's target came from (``--target``)."""
+    vision: dict[str, Any] | None = None
+    """An image target's figures (:meth:`~stereotrack.cell.vision_target.VisionTarget.
+    figures`); None for the leader's."""
 
     def failure(self) -> str | None:
         """Why the run did not do its job, in one line (None: it did): a robot that never sent
@@ -80,7 +85,8 @@ class CellRunSummary:
         return {"follower": self.follower.to_dict(), "leader": self.leader.to_dict(),
                 "dead_man_stops": [s._asdict() for s in self.stops],
                 "input_lost": self.input_lost, "run_s": self.run_s,
-                "silent_at_end_s": list(self.silent_at_end_s), "failure": self.failure()}
+                "silent_at_end_s": list(self.silent_at_end_s), "failure": self.failure(),
+                "target": self.target, "vision": self.vision}
 
     def format_text(self) -> str:
         lines = ["follower:", *("  " + x for x in self.follower.format_text().splitlines()),
@@ -89,6 +95,11 @@ class CellRunSummary:
                      + "".join(f"\n  {s.t_s:.3f} s: {s.reason}" for s in self.stops))
         if self.input_lost:
             lines.append(f"operator input lost: {self.input_lost}")
+        lines.append(f"target: {self.target}")
+        if self.vision is not None:
+            from stereotrack.cell.vision_target import figures_text
+
+            lines.append(f"  {figures_text(self.vision)}")
         silent = self.went_silent()
         if silent is not None and not self.emulated:
             lines.append(silent)
@@ -125,7 +136,8 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
              operator: OperatorInput | None = None, on_live: Any = None,
              recorder: Any = None, on_sessions: Any = None,
              scripted_leader_no_operator: bool = False,
-             realtime: Any = None, on_recording: Any = None) -> CellRunSummary:
+             realtime: Any = None, on_recording: Any = None,
+             target: str = "leader") -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
     ``scripted_leader_no_operator`` lets a scripted input drive the leader (emulated robots);
@@ -134,7 +146,9 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
     stack)`` once the sessions are made (the remote link wires itself in);
     ``on_recording(recorder)`` once the recorder's writer runs (the video records into it);
     ``realtime``
-    (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's."""
+    (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's; ``target``:
+    leader (the commanded feedforward), vision or fused (the emulated camera: emulated robots
+    only, :mod:`stereotrack.cell.vision_target`)."""
     from contextlib import ExitStack
 
     from stereotrack.cell.assemble import assemble
@@ -146,7 +160,9 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
     with ExitStack() as stack:
         stack.callback(operator.close)
         sessions = assemble(cell, operator, local=local, duration_s=duration_s,
-                            t0_s=time.perf_counter())
+                            t0_s=time.perf_counter(),
+                            estimate="commanded" if target == "leader" else target)
+        stack.callback(sessions.follower.source.close)
         if on_sessions is not None:
             on_sessions(sessions, stack)
         ep_f = stack.enter_context(UdpEndpoint(cell.follower.server_ip, cell.follower.port))
@@ -183,9 +199,11 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
             recorder.finish_server(server, follower_summary)
         leader_summary = sessions.leader.stats.summary(sessions.leader.link)
         silent = server.silent_at_end_s
+        figures = getattr(sessions.follower.source, "figures", None)
     return CellRunSummary(follower_summary, leader_summary, tuple(sessions.drive.dead_man.stops),
                           sessions.drive.lost, server.run_s, (silent[0], silent[1]),
-                          (_at(ep_f.address), _at(ep_l.address)), local)
+                          (_at(ep_f.address), _at(ep_l.address)), local, target,
+                          None if figures is None else figures())
 
 
 def _at(address: tuple[str, int]) -> str:

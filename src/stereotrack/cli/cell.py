@@ -77,6 +77,9 @@ def _register_check(cell: argparse._SubParsersAction) -> None:
                    help="keep the generated controller files in DIR (default: a temporary "
                    "folder)")
     c.add_argument("--seed", type=int, default=0, help="the scripted operator's seed")
+    _target_option(c, "one run with the emulated camera: the marker rendered from the robots' "
+                   "measured joints and measured in a process of its own (default: leader, "
+                   "its three estimates)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead")
     add_realtime_arguments(c, who="the server and both emulated controllers (over loopback)")
     _view_options(c)
@@ -112,6 +115,9 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    help="the operator at a remote station (stereotrack station --connect): "
                    "listen on this Zenoh endpoint, e.g. quic/0.0.0.0:7447 (with --keys; "
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
+    _target_option(r, "with --local only (emulated robots: the emulated camera renders the "
+                   "marker from their measured joints); real robots need a real camera "
+                   "source, which the cell file does not configure yet: refused")
     r.add_argument("--simulated", action="store_true",
                    help="with --remote: the simulated cell (emulated robots in this process)")
     r.add_argument("--video", default=None, metavar="SOURCE",
@@ -125,6 +131,14 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
     _view_options(r)
     add_record_argument(r)
     r.set_defaults(func=_run)
+
+
+def _target_option(p: argparse.ArgumentParser, vision: str) -> None:
+    p.add_argument("--target", choices=("leader", "vision", "fused"), default="leader",
+                   help="where the follower's target comes from: leader (the leader's measured "
+                   "joints and commanded motion), vision (the leader's marker measured in the "
+                   "follower's stereo camera), fused (both in one filter); vision and fused: "
+                   + vision)
 
 
 def _view_options(p: argparse.ArgumentParser) -> None:
@@ -173,7 +187,7 @@ def _check(args: argparse.Namespace) -> int:
         report = check_cell(cell, args.duration_s, controller=args.controller,
                             in_process=args.in_process, files_dir=args.out, seed=args.seed,
                             on_live=put, record=per_run_recording(args, "cell check", args.cell),
-                            realtime=realtime)
+                            realtime=realtime, target=args.target)
     flush_repeated_warnings()
     if args.json:
         print(json_dumps(report.to_dict()))
@@ -191,6 +205,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
     realtime = realtime_settings(args)
+    _check_run_target(args)
     cell = load_cell_file(args.cell)
     _check_run_input(args, cell)
     if args.remote is not None:
@@ -227,7 +242,8 @@ def _run(args: argparse.Namespace) -> int:
             args, "cell run", cell_file=cell_text(args.cell)) as rec:
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,
                            local=args.local, on_live=put, recorder=rec, realtime=realtime,
-                           scripted_leader_no_operator=args.scripted_leader_no_operator)
+                           scripted_leader_no_operator=args.scripted_leader_no_operator,
+                           target=args.target)
     flush_repeated_warnings()
     print(summary.format_text())
     if args.stats_json is not None:
@@ -237,6 +253,25 @@ def _run(args: argparse.Namespace) -> int:
         print(f"stereotrack cell run: {failure}", file=sys.stderr)
         return 1
     return 0
+
+
+def _check_run_target(args: argparse.Namespace) -> None:
+    """``--target vision|fused`` needs the follower's camera: the emulated one renders only for
+    emulated robots (``--local``); real robots would need a real camera source, and none is
+    configured (refused before any socket, process or file is opened, rather than pretending
+    with pictures of robots that are not there)."""
+    from stereotrack.errors import InvalidInputError
+
+    if args.target == "leader":
+        return
+    got = f"--target {args.target}"
+    if args.remote is not None and args.simulated:
+        raise InvalidInputError("--target", "leader with --remote --simulated (the image target "
+                                "runs in `cell check --target` and `cell run --local`)", got)
+    if args.remote is not None or not args.local:
+        raise InvalidInputError("--target", "a camera source for the follower's images: none is "
+                                "configured for real robots (the emulated camera renders only "
+                                "for emulated robots: --local)", f"{got} on the real cell")
 
 
 def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001

@@ -1,0 +1,72 @@
+"""``cell check --target vision|fused`` and ``cell run --target``: the follower's target from the
+marker its emulated camera measures (rendered from the robots' measured joints in a process of
+its own), alone or fused with the leader's joints; refused on a real cell without a camera.
+
+The dry runs are in one process on simulated time: the camera's process is awaited for each
+capture's result (they wait for its messages, never for wall time)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from stereotrack.cli.main import main
+
+
+@pytest.mark.parametrize("target", ["vision", "fused"])
+def test_cell_check_with_an_image_target_in_process(target, capsys):
+    assert main(["cell", "check", "--in-process", "--duration-s", "5", "--target", target,
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["target"] == target
+    assert set(out["pointing_error_deg"]) == {target}  # one run: the image target's
+    pe = out["pointing_error_deg"][target]
+    assert 0.0 < pe["rms"] <= pe["max"] < 2.0
+    v = out["vision"][target]
+    # 4.7 s of captures every 36 ms (30 fps on the 4 ms cycle), each awaited: ~130
+    assert v["images"] > 100 and v["measured"] >= v["images"] - 2 and v["dropped"] == 0
+    assert v["accepted"] + v["rejected"] == v["measured"] and v["rejected"] <= 0.1 * v["measured"]
+    assert sum(v["rejections"].values()) == v["rejected"] and v["camera_failed"] is None
+    lat = v["latency_ms"]
+    assert v["latency_clock"] == "simulated" and lat["count"] == v["accepted"]
+    assert 60.0 <= lat["median"] <= lat["p99"] <= 64.0 + 1e-6  # 60 ms, to the next cycle
+    for key in ("measure_ms", "render_ms"):
+        assert math.isfinite(v[key]["median"]) and 0 < v[key]["median"] <= v[key]["p99"]
+    assert v["image_error_deg"]["max"] < 2.0 and v["kinematic_error_deg"]["max"] < 2.0
+    # every verdict names its cause; the image run's own among them
+    assert all(out["checks"].values()) and all(out["causes"][k] for k in out["checks"])
+    name = next(k for k in out["checks"] if k.startswith(f"{target} run: the camera"))
+    assert f"{v['accepted']} of {v['measured']} measured images accepted" in out["causes"][name]
+    assert out["dead_man"] is not None  # the image run's dead-man stop
+
+
+def test_cell_check_text_names_the_target_and_the_image_counts(capsys):
+    assert main(["cell", "check", "--in-process", "--duration-s", "5", "--target",
+                 "vision"]) == 0
+    text = capsys.readouterr().out
+    assert "target vision" in text.splitlines()[0]
+    assert "images captured" in text and "capture to estimate median / p99" in text
+    verdicts = [line for line in text.splitlines() if line.startswith("[")]
+    assert len(verdicts) == 9 and all(": " in line.split("] ", 1)[1] for line in verdicts)
+
+
+@pytest.mark.parametrize("extra", [[], ["--remote", "udp/127.0.0.1:7447", "--insecure"]])
+def test_cell_run_with_an_image_target_and_no_camera_is_refused(extra, capsys):
+    assert main(["cell", "run", "--target", "vision", "--duration-s", "1", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--target" in err and "camera" in err
+
+
+def test_cell_run_remote_simulated_takes_the_leader_target_only(capsys):
+    assert main(["cell", "run", "--target", "fused", "--remote", "udp/127.0.0.1:7447",
+                 "--insecure", "--simulated"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--target" in err
+
+
+def test_cell_check_refuses_an_unknown_target(capsys):
+    with pytest.raises(SystemExit):
+        main(["cell", "check", "--target", "camera"])
+    assert "--target" in capsys.readouterr().err
