@@ -91,3 +91,7 @@ def test_cli_json_keeps_its_names_for_each_target(capsys) -> None:
     assert d["target"] == "fused" and d["max_error_deg_after_settle"] < 1.0
     assert d["rms_error_deg_after_settle"] is not None
     assert d["image_max_error_deg_after_settle"] is not None and d["vision_accepted"] > 0
+    # capture to the first target that includes it, on simulated time: the drawn 40-80 ms
+    # rounded up to the 12 ms cycle
+    assert d["vision_latency_clock"] == "simulated" and d["vision_rejected"] >= 0
+    assert 40.0 <= d["vision_latency_median_ms"] <= d["vision_latency_p99_ms"] <= 80.0 + 12.0

@@ -20,6 +20,12 @@ k, at t_k:
 
 The image processing runs here at its capture on simulated time; the control cycle only takes
 the results due (a real cell runs the measurement in its own thread or process).
+
+Latency (``ImageRun.latency_s``): per accepted image, t_k - t_capture, t_k the first cycle
+whose target (the filter's prediction) includes it. On simulated time this is the drawn
+capture-to-result latency rounded up to the control cycle, not this machine's processing time
+(which the simulator does not wait for; ``stereotrack bench`` times it, and ``cell check
+--target vision`` measures the latency over loopback).
 """
 
 from __future__ import annotations
@@ -72,9 +78,13 @@ class ImageRun(NamedTuple):
     frames: int
     accepted: int
     rejections: dict[str, int]
+    """The frames the measurement refused, by its reason, and those the filter did not take
+    (``gate``, ``too_old``)."""
     base_error_m: np.ndarray
     """The filter's estimate of the believed base's translation error at the end."""
     base_error_rad: np.ndarray
+    latency_s: np.ndarray = np.zeros(0)
+    """Per accepted image, capture to the first target that includes it (module docstring)."""
 
 
 def run_image_target(
@@ -113,6 +123,7 @@ def run_image_target(
     image_error = np.full(K + 1, np.nan)
     rejections: dict[str, int] = {}
     counts = {"frames": 0, "accepted": 0}
+    latency: list[float] = []
     joints_b = base.believed_points(joints.p_world_m) if fused else None
     command_b = (None if not fused or r_dot_world_m_s is None
                  else base.believed_vectors(r_dot_world_m_s))
@@ -137,8 +148,13 @@ def run_image_target(
         for c in due:
             pending.remove(c)
             w = c.world
-            counts["accepted"] += est.update_vision(w.t_capture_s, w.p_world_m,
-                                                    w.cov_world_m2) in _TAKEN
+            got = est.update_vision(w.t_capture_s, w.p_world_m, w.cov_world_m2)
+            if got in _TAKEN:
+                counts["accepted"] += 1
+                latency.append(t - w.t_capture_s)
+            else:
+                reason = str(got).removeprefix("rejected_")
+                rejections[reason] = rejections.get(reason, 0) + 1
         silent = leader_silent(t)
         if joints_b is not None and not silent:
             est.update_joints(float(joints.t_measured_s[k]), joints_b[k])
@@ -160,7 +176,7 @@ def run_image_target(
     return ImageRun(run, p_target, status, vision_age, image_error, counts["frames"],
                     counts["accepted"], rejections,
                     zero if last is None else last.base_error_m,
-                    zero if last is None else last.base_error_rad)
+                    zero if last is None else last.base_error_rad, np.array(latency))
 
 
 def image_errors_deg_after(t_s: np.ndarray, image_error_rad: np.ndarray,

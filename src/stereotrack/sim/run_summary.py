@@ -44,12 +44,15 @@ def summarize(result: SimResult) -> RunSummary:
                                    result.follower_upper_rad)
     image = result.image
     image_max = image_rms = None
+    latency = None
     coasting_s = holding_s = 0.0
     if image is not None:
         from stereotrack.estimation import FusedStatus
         from stereotrack.sim.image_target_run import STATUS_CODES as ESTIMATE_CODES
         from stereotrack.sim.image_target_run import image_errors_deg_after
+        from stereotrack.vision.latency_figures import percentiles_ms
 
+        latency = percentiles_ms(image.latency_s)
         image_max, image_rms = image_errors_deg_after(
             result.t_s, image.image_error_rad, settle if settle is not None else 0.0)
         coasting_s = cfg.period_s * int(np.count_nonzero(
@@ -79,6 +82,10 @@ def summarize(result: SimResult) -> RunSummary:
         image_rms_error_deg_after_settle=image_rms,
         vision_frames=0 if image is None else image.frames,
         vision_accepted=0 if image is None else image.accepted,
+        vision_rejected=0 if image is None else sum(image.rejections.values()),
+        vision_latency_median_ms=None if latency is None else latency["median"],
+        vision_latency_p99_ms=None if latency is None else latency["p99"],
+        vision_latency_clock=None if image is None else "simulated",
         coasting_s=_time(coasting_s),
         holding_s=_time(holding_s),
     )

@@ -60,6 +60,14 @@ class RunSummary:
     vision_frames: int = 0
     vision_accepted: int = 0
     """Captures, and those the estimator took."""
+    vision_rejected: int = 0
+    """Captures the measurement refused or the estimator did not take (its gate)."""
+    vision_latency_median_ms: float | None = None
+    vision_latency_p99_ms: float | None = None
+    vision_latency_clock: str | None = None
+    """Capture to the first target that includes the image, over the accepted images; on
+    simulated time ("simulated": the drawn capture-to-result latency rounded up to the control
+    cycle, not this machine's processing time: :mod:`stereotrack.sim.image_target_run`)."""
     coasting_s: float = 0.0
     holding_s: float = 0.0
     """Time the estimate spent coasting on its motion model and holding (no position
