@@ -4,7 +4,8 @@ fit): ``python benchmarks/vision_marker.py [--pairs 200] [--dictionary DICT_APRI
 The shipped cell's stereo rig scaled to 2 x 640x480 and 2 x 1280x720; a 0.15 m marker at
 random poses 0.7-2 m in front of it, drawn with 0.5 px corner noise
 (:class:`stereotrack.vision.MarkerPairRenderer`, 20 pictures made before the clock starts and
-measured in turn). Per size and OpenCV thread setting it prints the wall time per pair
+measured in turn: :mod:`stereotrack.vision.pair_cost`, which ``stereotrack bench`` times at
+the simulated camera's size). Per size and OpenCV thread setting it prints the wall time per pair
 (median and p99 of ``--pairs``), the process CPU per pair (all threads, median), and the
 split: both eyes' detection against the rest (epipolar check, triangulation, Gauss-Newton,
 covariance; median wall). The load average (``os.getloadavg``) before and after: on a shared
@@ -15,64 +16,23 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
 from stereotrack.calibration.marker import MarkerSpec
-from stereotrack.calibration.transforms import T_from_xyz_rpy
 from stereotrack.cell import default_cell_file
-from stereotrack.video.frame import VideoFrame
 from stereotrack.video.simulated_source import simulated_rig
-from stereotrack.vision import MarkerMeasurer, MarkerPairRenderer
+from stereotrack.vision.pair_cost import time_pairs
 
 SIZES = ((640, 480), (1280, 720))
-POSES = 20
-
-
-def pictures(rig, marker: MarkerSpec) -> list[VideoFrame]:  # noqa: ANN001
-    """POSES stereo frames, the marker whole in both eyes."""
-    rng = np.random.default_rng(1)
-    renderer = MarkerPairRenderer(rig, marker, seed=1)
-    frames: list[VideoFrame] = []
-    w, h = rig.size_px
-    while len(frames) < POSES:
-        d = rng.uniform(0.7, 2.0)
-        T = T_from_xyz_rpy((rng.uniform(-0.25, 0.25) * d, rng.uniform(-0.2, 0.2) * d, d),
-                           (180.0 + rng.uniform(-30, 30), rng.uniform(-30, 30),
-                            rng.uniform(0, 360)))
-        pair = renderer.render([T], corner_noise_px=0.5, intensity_noise=2.0)
-        corners = [c[0] for c in pair.corners_px]
-        if all(c is not None and np.all((c > 20) & (c < (w - 21, h - 21))) for c in corners):
-            frames.append(VideoFrame(len(frames) + 1, 0.0, pair.eyes))
-    return frames
 
 
 def measure(rig, marker: MarkerSpec, pairs: int) -> dict:  # noqa: ANN001
-    measurer = MarkerMeasurer(rig, marker, sigma_px=0.6)
-    frames = pictures(rig, marker)
-    detector = measurer._detector  # the measurer's own detector, for the split
-    for f in frames:  # warm up
-        measurer.measure(f)
-    wall, cpu, detect, rest, accepted = [], [], [], [], 0
-    for k in range(pairs):
-        f = frames[k % len(frames)]
-        t0, c0 = time.perf_counter(), time.process_time()
-        m = measurer.measure(f)
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-        accepted += m.ok
-        t0 = time.perf_counter()
-        dets = [detector.detect(e) for e in f.eyes]
-        t1 = time.perf_counter()
-        measurer.measure_corners(f.t_capture_s, [None if d is None else d.corners_px
-                                                 for d in dets])
-        detect.append(t1 - t0)
-        rest.append(time.perf_counter() - t1)
+    t = time_pairs(rig, marker, pairs, split=True)
     ms = 1e3
-    return {"median": ms * np.median(wall), "p99": ms * np.percentile(wall, 99),
-            "cpu": ms * np.median(cpu), "detect": ms * np.median(detect),
-            "rest": ms * np.median(rest), "accepted": accepted}
+    return {"median": ms * np.median(t.wall_s), "p99": ms * np.percentile(t.wall_s, 99),
+            "cpu": ms * np.median(t.cpu_s), "detect": ms * np.median(t.detect_s),
+            "rest": ms * np.median(t.fit_s), "accepted": t.accepted}
 
 
 def main() -> None:

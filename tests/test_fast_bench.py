@@ -11,7 +11,8 @@ FIELDS = ["step_us", "reference_step_us", "pink_step_us", "mink_step_us",
           "batch_cycles_per_s", "help_startup_s", "safe_step_us", "switched_step_us",
           "reference_safe_step_us", "reference_switched_step_us", "mink_safe_step_us",
           "mink_safe_step_p99_us", "speedup_safe_vs_mink", "speedup_safe_vs_reference",
-          "safe_pairs", "mink_safe_pairs", "robot", "compiled_path"]
+          "safe_pairs", "mink_safe_pairs", "vision_pair_ms", "vision_pairs", "vision_pair_cpu_ms",
+          "vision_pair_size_px", "vision_pairs_accepted", "robot", "compiled_path"]
 
 
 def test_bench_json_has_exactly_the_fields(capsys):
@@ -32,13 +33,19 @@ def test_bench_json_has_exactly_the_fields(capsys):
     assert result["safe_pairs"] == 146
     assert (result["mink_safe_step_us"] is None) == (result["speedup_safe_vs_mink"] is None)
     assert (result["mink_safe_step_us"] is None) == (result["mink_step_us"] is None)
+    # the marker measured per stereo pair at the simulated camera's size: finite, positive
+    v = result["vision_pair_ms"]
+    assert result["vision_pairs"] == 10 and result["vision_pair_size_px"] == [640, 480]
+    assert 0 < v["median"] <= v["p99"] < 1e4 and result["vision_pair_cpu_ms"] > 0
+    assert result["vision_pairs_accepted"] == 10
 
 
 def test_bench_prints_a_table(capsys):
     assert main(["bench", "--calls", "20"]) == 0
     out = capsys.readouterr().out
     for word in ("fast", "reference", "pink", "mink", "speed-up", "simulator", "batch", "--help",
-                 "collision-avoiding cycle", "switched (compiled)", "mink (collision)"):
+                 "collision-avoiding cycle", "switched (compiled)", "mink (collision)",
+                 "marker measurement per stereo pair"):
         assert word in out
 
 

@@ -17,7 +17,11 @@ timing, as a real-time loop would run:
 * the collision-avoiding cycle over a crossing run's states (:mod:`stereotrack.collision.
   safe_bench`): the compiled SafePointingController (every cycle, and the priority-switched
   ones), its reference path, and mink's CollisionAvoidanceLimit cycle on the same capsules
-  (null without the bench extra).
+  (null without the bench extra);
+* the marker measurement per stereo pair (:mod:`stereotrack.vision.pair_cost`: detection in
+  both eyes, triangulation, fit) at the simulated camera's resolution (the shipped cell file's
+  rig scaled to 640 px wide) with its marker: median and p99 ms (wall) over ``calls / 1000``
+  pairs (at least 10), their count, the median CPU ms, the size and the pairs accepted.
 """
 
 from __future__ import annotations
@@ -229,6 +233,7 @@ def run(args: argparse.Namespace) -> int:
     stats = {name: _percentiles_us(s) for name, s in samples.items()}
     sim, batch = _throughput(robot, fast, rng, args.calls)
     safe = _safe_bench(args.calls)
+    vision = _vision_bench(args.calls)
     median = {name: (s["median"] if s else None) for name, s in stats.items()}
     fast_us = median["fast"]
     result = {
@@ -243,6 +248,7 @@ def run(args: argparse.Namespace) -> int:
         "batch_cycles_per_s": batch,
         "help_startup_s": _help_startup_s(),
         **safe,
+        **vision,
         "robot": robot.name,
         "compiled_path": fast.compiled,
     }
@@ -283,6 +289,26 @@ def _print_table(
           f"({numba.get_num_threads()} threads)")
     print(f"stereotrack --help: {result['help_startup_s']:.3f} s")
     _print_safe(result, fmt)
+    _print_vision(result)
+
+
+def _vision_bench(calls: int) -> dict[str, Any]:
+    from stereotrack.cell import default_cell_file
+    from stereotrack.vision.pair_cost import pair_cost
+
+    c = pair_cost(default_cell_file(), max(calls // 1000, 10))
+    return {"vision_pair_ms": {"median": c["median"], "p99": c["p99"]},
+            "vision_pairs": c["count"], "vision_pair_cpu_ms": c["cpu_median"],
+            "vision_pair_size_px": c["size_px"], "vision_pairs_accepted": c["accepted"]}
+
+
+def _print_vision(result: dict[str, Any]) -> None:
+    w, h = result["vision_pair_size_px"]
+    p = result["vision_pair_ms"]
+    print(f"marker measurement per stereo pair (detection + triangulation + fit, 2 x {w}x{h}): "
+          f"median {p['median']:.2f} ms, p99 {p['p99']:.2f} ms over {result['vision_pairs']} "
+          f"pairs ({result['vision_pairs_accepted']} accepted), CPU median "
+          f"{result['vision_pair_cpu_ms']:.2f} ms")
 
 
 def _safe_bench(calls: int) -> dict[str, Any]:
