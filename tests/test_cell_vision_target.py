@@ -70,3 +70,51 @@ def test_cell_check_refuses_an_unknown_target(capsys):
     with pytest.raises(SystemExit):
         main(["cell", "check", "--target", "camera"])
     assert "--target" in capsys.readouterr().err
+
+
+def free_port():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_cell_run_local_with_the_emulated_camera():
+    """``cell run --local --target vision`` against two emulated controllers: the images
+    reach the follower's target (counted from the run's messages: the captures measured and
+    accepted), and the summary says which target and how many were refused."""
+    import dataclasses
+    from importlib import resources
+
+    from stereotrack.cell.cell_file import parse_cell_file
+    from stereotrack.cell.dry_run import emulator_config
+    from stereotrack.cell.run import run_cell
+    from stereotrack.rsi.emulation.workers import emulator_workers
+
+    text = resources.files("stereotrack.cell").joinpath("cells/paper_lab.toml").read_text()
+    pf, pl = free_port(), free_port()
+    text = (text.replace('server_ip = "192.168.1.1"', 'server_ip = "127.0.0.1"')
+            .replace("port = 49152", f"port = {pf}").replace("port = 49153", f"port = {pl}"))
+    cell = parse_cell_file(text)
+    # no RSI timeout in the emulated robots (a loaded machine's late answers are not the
+    # subject); they run until the server's Stop
+    with emulator_workers(2, "test-cell-run-vision") as (wf, wl):
+        def start():
+            wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
+                                         timeout_packets=None), ("127.0.0.1", pl), 120.0)
+            wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
+                     ("127.0.0.1", pf), 120.0, 0.002)
+
+        summary = run_cell(cell, input_kind="scripted", duration_s=4.0, local=True,
+                           on_start=start, scripted_leader_no_operator=True, target="vision")
+        f, lead = wf.result(120.0), wl.result(120.0)
+    assert f.fault is None and lead.fault is None
+    js = summary.to_dict()
+    assert js["target"] == "vision" and summary.failure() is None
+    v = js["vision"]
+    assert v["camera_failed"] is None and v["images"] > 10 and v["measured"] >= 1
+    assert v["accepted"] >= 1 and v["rejected"] == sum(v["rejections"].values())
+    assert v["latency_clock"] == "wall" and v["latency_ms"]["count"] == v["accepted"]
+    assert 0 < v["latency_ms"]["median"] <= v["latency_ms"]["p99"]
+    assert "images captured" in summary.format_text()
