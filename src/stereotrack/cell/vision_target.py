@@ -109,6 +109,9 @@ class VisionTarget:
         self.measure_s: list[float] = []
         self.image_error: list[tuple[float, float]] = []
         """(t_capture [s], theta_image [rad]) of each measured image (NaN: refused)."""
+        self.image_status: tuple[int, float] = (0, math.nan)
+        """(how many images were measured, the newest one's theta_image [rad]; NaN: refused),
+        for a recording (:class:`~stereotrack.recording.taps.SessionTap`)."""
         self.kinematic_error: list[tuple[float, float]] = []
         """(t_capture [s], the kinematic pointing error [rad]) at each capture."""
         self.p_tool_m = np.asarray(p_tool_m, dtype=float)
@@ -187,6 +190,7 @@ class VisionTarget:
             self.render_s.append(r.render_s)
             self.measure_s.append(r.measure_s)
             self.image_error.append((w.t_capture_s, w.image_error_rad))
+            self.image_status = (self.image_status[0] + 1, w.image_error_rad)
             if not w.measurement.ok:
                 self._refused(str(w.measurement.rejected))
                 continue

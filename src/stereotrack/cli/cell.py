@@ -168,7 +168,7 @@ def _check(args: argparse.Namespace) -> int:
     import math
 
     from stereotrack.cell import load_cell_file
-    from stereotrack.cell.check import check_cell
+    from stereotrack.cell.check import TARGET_RUNS, check_cell
     from stereotrack.cli.arguments import output_dir
     from stereotrack.cli.log_lines import flush_repeated_warnings
     from stereotrack.errors import InvalidInputError
@@ -186,7 +186,8 @@ def _check(args: argparse.Namespace) -> int:
     with _viewer(args, cell, "stereotrack cell check") as put:
         report = check_cell(cell, args.duration_s, controller=args.controller,
                             in_process=args.in_process, files_dir=args.out, seed=args.seed,
-                            on_live=put, record=per_run_recording(args, "cell check", args.cell),
+                            on_live=put, record=per_run_recording(args, "cell check", args.cell,
+                                                          TARGET_RUNS[args.target]),
                             realtime=realtime, target=args.target)
     flush_repeated_warnings()
     if args.json:

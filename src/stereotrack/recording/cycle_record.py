@@ -1,10 +1,19 @@
 """One robot's cycle as a fixed-size record (the ring's row) and as the recording's messages.
 
-Row of ``width = 2 n + 19`` float64 values for an n-joint robot (NaN: no value):
+Row of ``width = 2 n + 20`` float64 values for an n-joint robot (NaN: no value):
 
     t_s, ipoc, q_measured_rad[n], q_command_rad[n], clamps (Clamp bits), watchdog (index in
     WatchdogState), pointing_error_rad, p_estimated_world_m[3], p_dot_estimated_world_m_s[3],
-    p_measured_world_m[3], reply_ns, handler_ns, robot_delay, lost_total, answered (0/1)
+    p_measured_world_m[3], reply_ns, handler_ns, robot_delay, lost_total, answered (0/1),
+    image_pointing_error_rad
+
+``pointing_error_rad`` is the kinematic one (the controller's, or the simulator's against the
+true target); ``image_pointing_error_rad`` the one the follower's picture shows, theta_image =
+atan2(|p_camera x e3|, p_camera . e3) of the tracked point p_camera measured in the camera
+frame (:mod:`stereotrack.vision.world_measurement`), with an image target (``--target
+vision|fused``) only: over RSI on the row of the cycle whose target first took that image, in
+the simulator on the row of its capture; NaN on the other rows and where the picture was
+refused.
 
 ``t_s`` is the run clock (the server's ``perf_counter``; the simulator's time); a message's MCAP
 log time is ``clock_offset_ns + t_s * 1e9`` (the wall clock). Messages (docs/recording.md):
@@ -58,7 +67,8 @@ class CycleLayout:
         self.P_MEASURED = slice(c + 9, c + 12)
         self.REPLY_NS, self.HANDLER_NS, self.DELAY, self.LOST, self.ANSWERED = range(
             c + 12, c + 17)
-        self.width = c + 17
+        self.IMAGE_ERROR = c + 17
+        self.width = c + 18
 
     def empty_row(self) -> list[float]:
         return [math.nan] * self.width
@@ -76,6 +86,7 @@ class CycleLayout:
             "clamps": clamp_names(int(clamps)) if math.isfinite(clamps) else [],
             "watchdog": WATCHDOG_STATES[int(wd)].value if math.isfinite(wd) else None,
             "pointing_error_deg": finite_or_none(math.degrees(row[self.ERROR])),
+            "image_pointing_error_deg": finite_or_none(math.degrees(row[self.IMAGE_ERROR])),
         }
 
     def rsi_message(self, row: Sequence[float], late_ns: float) -> dict[str, Any]:

@@ -43,7 +43,8 @@ def layout() -> dict[str, Any]:
     camera = fl.ImagePanel(title="follower camera", config=fl.ImageConfig(
         image_mode=fl.ImageModeConfig(image_topic="/follower/camera/image")))
     error = _plot(fl, "pointing error [deg]", [
-        ("/follower/cycle.pointing_error_deg", "pointing error")])
+        ("/follower/cycle.pointing_error_deg", "pointing error"),
+        ("/follower/cycle.image_pointing_error_deg", "in the picture")])
     timing = _plot(fl, "reply latency [us], robot Delay", [
         ("/follower/rsi.reply_latency_us", "follower reply"),
         ("/leader/rsi.reply_latency_us", "leader reply"),

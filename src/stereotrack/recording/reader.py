@@ -52,6 +52,8 @@ class RobotTrace:
     lost_total: np.ndarray
     cycles: list[dict[str, Any]] = field(repr=False, default_factory=list)
     """The cycle messages themselves (for fields the arrays do not carry)."""
+    image_pointing_error_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Per /R/cycle message, the pointing error the picture shows (NaN: none at that cycle)."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,8 @@ class Recording:
             tuple(m.get("watchdog") for m in cycles),
             _array([m.get("reply_latency_us") for m in rsi]),
             _array([m.get("robot_delay") for m in rsi]),
-            _array([m.get("lost_total") for m in rsi]), cycles)
+            _array([m.get("lost_total") for m in rsi]), cycles,
+            _array([m.get("image_pointing_error_deg") for m in cycles]))
 
 
 def _array(values: list[Any]) -> np.ndarray:

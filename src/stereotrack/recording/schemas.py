@@ -122,7 +122,13 @@ ROBOT_CYCLE: dict[str, Any] = {
                    "non_finite, hold"},
         "watchdog": {"type": "string", "description": "waiting, stale, resuming, fresh"},
         "status": {"type": "string", "description": "the controller's status (simulator)"},
-        "pointing_error_deg": _NUMBER,
+        "pointing_error_deg": {**_NUMBER, "description": "the kinematic pointing error: the view "
+                               "axis against the target's direction"},
+        "image_pointing_error_deg": {**_NUMBER, "description": "the pointing error the "
+                                     "follower's picture shows: the view axis against the "
+                                     "measured marker's direction in the camera frame (an "
+                                     "image target, at the cycle that took the image; null "
+                                     "elsewhere)"},
         "clearance_m": {**_NUMBER, "description": "smallest follower-to-leader-or-cell "
                         "distance (simulator; null between samples)"},
         "status_code": {"type": "integer"},

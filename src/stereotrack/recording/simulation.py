@@ -97,6 +97,8 @@ def write_simulation(path: str | Path, result: Any, cell: Any = None, summary: A
         row[Lf.T_S], row[Lf.IPOC] = result.t_s[k], k
         row[Lf.Q_MEASURED] = result.q_rad[k]
         row[Lf.ERROR] = result.angle_error_rad[k]
+        if result.image is not None:  # the picture's, at its capture cycles
+            row[Lf.IMAGE_ERROR] = result.image.image_error_rad[k]
         extra: dict[str, Any] = {"p_true_world_m": result.p_world_m[k].tolist()}
         if k < K:
             row[Lf.Q_COMMAND] = result.q_rad[k + 1]

@@ -11,7 +11,8 @@
 * ``gaps``: per robot, IPOC steps larger than the robot's step (its smallest, a cycle), and
   ``lost_packets`` the cycles missing in them;
 * ``pointing_error_deg``: the follower's pointing error over every recorded cycle where it is
-  defined, ``max`` and ``rms`` (null without one);
+  defined, ``max`` and ``rms`` (null without one); ``image_pointing_error_deg`` the same of the
+  pointing error its picture showed (an image target's run; null without one);
 * ``reply_latency_us``: per robot, p50 / p99 / max of the recorded reply latencies;
 * ``complete``: the file ended with its footer (else: cut off, read to its last chunk);
 * ``alternate_cycles``: 0, or the block length of a benchmark's recording that holds only every
@@ -84,6 +85,8 @@ class RecordingSummary:
     size_bytes: int = 0
     pieces: list[PieceSummary] = field(default_factory=list)
     video: dict[str, Any] = field(default_factory=dict)
+    image_pointing_error_deg: dict[str, float | None] = field(
+        default_factory=lambda: {"max": None, "rms": None})
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -104,6 +107,10 @@ class RecordingSummary:
             "pointing error [deg]: " + ("-" if e["max"] is None else
                                         f"max {e['max']:.4f}, RMS {e['rms']:.4f}"),
         ]
+        image = self.image_pointing_error_deg
+        if image["max"] is not None:
+            lines.append(f"pointing error in the picture [deg]: max {image['max']:.4f}, RMS "
+                         f"{image['rms']:.4f}")
         if self.alternate_cycles:
             lines.append(f"recorded: every other block of {self.alternate_cycles} follower "
                          "cycles only (--record-alternate: the gaps are deliberate)")
@@ -169,10 +176,13 @@ def summarize_recording(rec: Recording) -> RecordingSummary:
                          {"p50": None, "p99": None, "max": None})
     status = rec.messages.get("/recorder/status", [])
     dropped = dict(status[-1][1].get("dropped", {})) if status else {}
-    err = np.array([], dtype=float)
+    err = image = np.array([], dtype=float)
     if "follower" in cycles:
-        e = rec.trace("follower").pointing_error_deg
+        follower = rec.trace("follower")
+        e = follower.pointing_error_deg
         err = e[np.isfinite(e)]
+        e = follower.image_pointing_error_deg
+        image = e[np.isfinite(e)]
     return RecordingSummary(
         str(rec.path), rec.complete, t_last - t_first if math.isfinite(t_first) else 0.0,
         cycles, rec.counts(), int(sum(dropped.values())), dropped, int(sum(late_by.values())),
@@ -180,7 +190,12 @@ def summarize_recording(rec: Recording) -> RecordingSummary:
         {"max": float(err.max()) if err.size else None,
          "rms": float(np.sqrt(np.mean(err * err))) if err.size else None},
         latency, rec.cut_reason, _alternate_cycles(rec), rec.size_bytes,
-        [_piece(p) for p in rec.pieces], summarize_video(rec))
+        [_piece(p) for p in rec.pieces], summarize_video(rec), _max_rms(image))
+
+
+def _max_rms(deg: np.ndarray) -> dict[str, float | None]:
+    return {"max": float(deg.max()) if deg.size else None,
+            "rms": float(np.sqrt(np.mean(deg * deg))) if deg.size else None}
 
 
 def _alternate_cycles(rec: Recording) -> int:

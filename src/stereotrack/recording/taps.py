@@ -10,8 +10,9 @@ answer; a full ring drops the row and counts it.
 
 * :class:`SessionTap`: a :class:`~stereotrack.rsi.pc.session.FollowerSession` (the follower, or a
   driven leader): its last cycle record, the target its controller used, the cycle's reply
-  latency (the statistics' last sample, when the cycle was answered), the robot's Delay and the
-  packets lost so far;
+  latency (the statistics' last sample, when the cycle was answered), the robot's Delay, the
+  packets lost so far, and an image target's newest picture's pointing error (its source's
+  ``image_status``, once per image);
 * :class:`LeaderTap`: a monitored leader (:class:`~stereotrack.rsi.pc.leader.LeaderRsiTarget`):
   its measured axes and its tool point, the reply latency of its zero-correction answer;
 * :class:`RingLogHandler`: log records, as fixed-size byte rows (JSON, cut at the row's size).
@@ -57,6 +58,7 @@ class SessionTap:
         self._pack = row_packer(layout)
         self._last: Any = None
         self._answered = 0
+        self._image_seq = 0
 
     def __call__(self, session: Any) -> None:
         gate = self.gate
@@ -80,6 +82,10 @@ class SessionTap:
             answered = 0.0
         link = session.link
         delay = link.delay_last
+        image = math.nan
+        status = getattr(session.source, "image_status", None)  # (seq, theta_image [rad])
+        if status is not None and status[0] != self._image_seq:
+            self._image_seq, image = status
         try:
             p_est = p_dot = p_meas = _NAN3
             if self.target and (used := session.target_used) is not None:
@@ -93,7 +99,7 @@ class SessionTap:
                        *last.q_command_rad, last.clamped,
                        _WATCHDOG_CODE.get(last.watchdog._value_, math.nan),
                        last.angle_error_rad, *p_est, *p_dot, *p_meas, reply, handler,
-                       math.nan if delay is None else delay, link.lost, answered)
+                       math.nan if delay is None else delay, link.lost, answered, image)
         except (struct.error, TypeError, AttributeError):  # the wrong shape: dropped, counted
             ring.count_drop()
             return
@@ -125,7 +131,7 @@ class LeaderTap:
                        *self._nan_q, *_NAN9, *(_NAN3 if p_m is None else p_m.tolist()),
                        math.nan if reply_ns is None else reply_ns, math.nan,
                        math.nan if delay is None else delay, math.nan,
-                       0.0 if reply_ns is None else 1.0)
+                       0.0 if reply_ns is None else 1.0, math.nan)
         except (struct.error, TypeError, AttributeError):  # the wrong shape: dropped, counted
             ring.count_drop()
             return
