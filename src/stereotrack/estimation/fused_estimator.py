@@ -263,10 +263,13 @@ class FusedTargetEstimator:
             x[0:3] = e.z
             out = self._update(e, x, self._prior.copy(), prev, gate=False)
             return self._seen(out, e, UpdateResult.ACCEPTED)
-        F, Q = motion_matrices(max(e.t_s - prev.t_state, 0.0), s.snap_psd_m2_s7,
-                               s.base_drift_m2_s, s.base_drift_rad2_s)
-        x = F @ prev.x
-        P = F @ prev.P @ F.T + Q
+        h = max(e.t_s - prev.t_state, 0.0)
+        if h == 0.0:  # F = I, Q = 0 (a command at its joints sample's time): the same x, P
+            x, P = prev.x.copy(), prev.P.copy()
+        else:
+            F, Q = motion_matrices(h, s.snap_psd_m2_s7, s.base_drift_m2_s, s.base_drift_rad2_s)
+            x = F @ prev.x
+            P = F @ prev.P @ F.T + Q
         if is_position and e.t_s - prev.last_position_s > s.coast_s:
             # re-acquire: the kinematic states restart about the measurement, the base error
             # estimate (and its covariance) kept
