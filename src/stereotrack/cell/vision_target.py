@@ -14,10 +14,12 @@ path), on the server's clock:
 2. the captures measured since, into the fused estimator
    (:class:`~stereotrack.estimation.FusedTargetEstimator`) at their capture time t_c (late and
    out of order as they come);
-3. ``fused``: each fresh leader datagram's joints, p_b = T_world_base FK_l(q_l) p_tool on the
-   base the cell file believes (t the datagram's), and the leader's commanded tool velocity
-   (its last commanded step, as :class:`~stereotrack.rsi.pc.driven_leader.DrivenLeaderTarget`
-   has it);
+3. ``fused``: a fresh leader datagram's joints every ``joints_period_s`` (12 ms: every third
+   4 ms cycle; an image that comes back 60 ms late re-runs the filter over every measurement
+   since its capture, and at every cycle that would be ~2 x 15 updates in the follower's
+   cycle), p_b = T_world_base FK_l(q_l) p_tool on the base the cell file believes (t the
+   datagram's), and the leader's commanded tool velocity (its last commanded step, as
+   :class:`~stereotrack.rsi.pc.driven_leader.DrivenLeaderTarget` has it);
 4. the filter's prediction to t is the target (p, p_dot); none before the first estimate.
 
 Latency: for each accepted image, t_available - t_c, t_available the instant ``position_at``
@@ -53,9 +55,11 @@ import numpy as np
 from stereotrack.rsi.pc.targets import TargetState
 from stereotrack.vision.latency_figures import percentiles_ms
 
-__all__ = ["IMAGE_TARGETS", "VisionTarget", "figures_text", "ms_text"]
+__all__ = ["IMAGE_TARGETS", "JOINTS_PERIOD_S", "VisionTarget", "figures_text", "ms_text"]
 
 IMAGE_TARGETS = ("vision", "fused")
+JOINTS_PERIOD_S = 0.012
+"""``fused``: the leader's joints (and command) into the filter this often (module docstring)."""
 _STALE_MARGIN_S = 0.1
 """The filter's staleness: an image period and this (a result late, not missing)."""
 
@@ -74,11 +78,13 @@ class VisionTarget:
         joints_noise_m: the joints' noise in the filter (fused).
         lockstep_latency_s: on simulated time, wait for each result this long after its
             capture (None: real time, never wait).
+        joints_period_s: the time between the leader's joints samples taken (fused).
     """
 
     def __init__(self, camera: Any, leader: Any, leader_robot: Any, p_tool_m: np.ndarray, *,
                  fused: bool, camera_period_s: float, joints_noise_m: float = 5e-4,
-                 lockstep_latency_s: float | None = None) -> None:
+                 lockstep_latency_s: float | None = None,
+                 joints_period_s: float = JOINTS_PERIOD_S) -> None:
         from stereotrack.estimation import FusedTargetEstimator, FusionSettings
         from stereotrack.rsi.pc.driven_leader import DrivenLeaderTarget
         from stereotrack.sim.image_target_run import VISION_SNAP_PSD_M2_S7
@@ -99,6 +105,7 @@ class VisionTarget:
         self.follower: Any = None
         """The follower's session (:meth:`attach`): its measured joints place the camera."""
         self.lockstep_latency_s = lockstep_latency_s
+        self.joints_period_s = float(joints_period_s)
         self._t_capture_last = -math.inf
         self._t_leader_last = -math.inf
         self._t_position_last = -math.inf
@@ -209,7 +216,7 @@ class VisionTarget:
         from stereotrack.estimation import UpdateResult
 
         last = self.leader.last
-        if last is None or last.t_s <= self._t_leader_last:
+        if last is None or last.t_s - self._t_leader_last < self.joints_period_s - 1e-6:
             return
         state = self._leader_state.position_at(last.t_s)
         if state is None:
