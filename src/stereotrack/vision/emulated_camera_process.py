@@ -8,7 +8,8 @@ joints), the marker on tool0 at T_tool0_marker (the cell file's ``[leader.marker
 
     T_camera_marker = T_world_camera^-1 T_world_tool0 T_tool0_marker,
 
-drawn by :class:`~stereotrack.vision.MarkerPairRenderer` (corner and grey-level noise), measured
+drawn by :class:`~stereotrack.vision.MarkerPairRenderer` (corner noise; the grey-level noise
+from a bank drawn once, :class:`~stereotrack.vision.grey_noise_bank.GreyNoiseBank`), measured
 by :class:`~stereotrack.vision.MarkerMeasurer` and turned into the world with the camera's pose
 at the capture (:func:`~stereotrack.vision.world_measurement.in_world`).
 
@@ -77,10 +78,13 @@ def _camera_main(conn: Any, rig: Any, marker: Any, p_marker_point_m: np.ndarray,
     from stereotrack.calibration.render import import_cv2
     from stereotrack.video.frame import VideoFrame
     from stereotrack.vision import MarkerMeasurer, MarkerPairRenderer
+    from stereotrack.vision.grey_noise_bank import GreyNoiseBank
     from stereotrack.vision.world_measurement import in_world
 
     import_cv2().setNumThreads(1)
     renderer = MarkerPairRenderer(rig, marker, seed=seed)
+    noise = GreyNoiseBank(rig.size_px, intensity_noise, seed=seed + 1) \
+        if intensity_noise > 0 else None
     measurer = MarkerMeasurer(rig, marker, p_marker_point_m, sigma_px=sigma_px)
     T_tool0_marker = marker.T_tool0_marker()
     conn.send("ready")
@@ -94,10 +98,11 @@ def _camera_main(conn: Any, rig: Any, marker: Any, p_marker_point_m: np.ndarray,
         seq, t_capture_s, camera_pose, tool0_pose = msg
         t0 = time.perf_counter()
         T = np.linalg.inv(_pose4(camera_pose)) @ _pose4(tool0_pose) @ T_tool0_marker
-        pair = renderer.render([T], corner_noise_px=corner_noise_px,
-                               intensity_noise=intensity_noise)
+        eyes = renderer.render([T], corner_noise_px=corner_noise_px).eyes
+        if noise is not None:
+            eyes = tuple(noise.add(e) for e in eyes)
         t1 = time.perf_counter()
-        m = measurer.measure(VideoFrame(seq, t_capture_s, pair.eyes))
+        m = measurer.measure(VideoFrame(seq, t_capture_s, eyes))
         t2 = time.perf_counter()
         try:
             conn.send(CameraResult(seq, in_world(m, camera_pose), t1 - t0, t2 - t1))
