@@ -59,11 +59,37 @@ def test_cell_run_with_an_image_target_and_no_camera_is_refused(extra, capsys):
     assert len(err.splitlines()) == 1 and "--target" in err and "camera" in err
 
 
-def test_cell_run_remote_simulated_takes_the_leader_target_only(capsys):
-    assert main(["cell", "run", "--target", "fused", "--remote", "udp/127.0.0.1:7447",
-                 "--insecure", "--simulated"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--target" in err
+def test_the_simulated_cell_paced_with_the_emulated_camera():
+    """The remote link's simulated cell (``cell run --remote --simulated --target fused``)
+    paced on the wall clock, its scripted operator for the station: the images reach the
+    target (counted from the camera process's results)."""
+    import threading
+
+    from stereotrack.cell import default_cell_file
+    from stereotrack.cell.dry_run import figures, scripted_operator
+    from stereotrack.remote.sim_cell import SimulatedCell
+
+    cell = default_cell_file()
+    sim = SimulatedCell(cell, scripted_operator(cell, 10.0), "fused")
+    try:
+        sim.run_paced(3.0, threading.Event())
+    finally:
+        sim.sessions.follower.source.close()
+    fig = figures(cell, sim.sessions, sim.estimate, "krc4", sim.follower.report(),
+                  sim.leader.report(), None, sim.cycles * sim.period_s)
+    v = fig.vision
+    assert v is not None and v["target"] == "fused" and v["camera_failed"] is None
+    assert v["images"] > 10 and v["accepted"] >= 1 and v["latency_clock"] == "wall"
+    assert math.isfinite(fig.pointing_max_deg) and fig.pointing_max_deg < 5.0
+
+
+def test_cell_run_remote_simulated_takes_the_image_target(monkeypatch, capsys):
+    calls = []
+    monkeypatch.setattr("stereotrack.remote.cell_side.run_remote_cell",
+                        lambda cell, endpoint, **kw: calls.append(kw) or {})
+    assert main(["cell", "run", "--remote", "udp/127.0.0.1:7447", "--insecure", "--simulated",
+                 "--target", "fused"]) == 0
+    assert [(c["simulated"], c["target"]) for c in calls] == [(True, "fused")]
 
 
 def test_cell_check_refuses_an_unknown_target(capsys):

@@ -115,9 +115,10 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    help="the operator at a remote station (stereotrack station --connect): "
                    "listen on this Zenoh endpoint, e.g. quic/0.0.0.0:7447 (with --keys; "
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
-    _target_option(r, "with --local only (emulated robots: the emulated camera renders the "
-                   "marker from their measured joints); real robots need a real camera "
-                   "source, which the cell file does not configure yet: refused")
+    _target_option(r, "with --local or --remote --simulated only (emulated robots: the "
+                   "emulated camera renders the marker from their measured joints); real "
+                   "robots need a real camera source, which the cell file does not configure "
+                   "yet: refused")
     r.add_argument("--simulated", action="store_true",
                    help="with --remote: the simulated cell (emulated robots in this process)")
     r.add_argument("--video", default=None, metavar="SOURCE",
@@ -227,7 +228,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.simulated:  # refused in _check_run_input when recording
             out = run_remote_cell(cell, endpoint, simulated=True, duration_s=args.duration_s,
                                   local=args.local, realtime=realtime, security=security,
-                                  video=video)
+                                  video=video, target=args.target)
         else:
             with recording(args, "cell run", cell_file=cell_text(args.cell)) as rec:
                 out = run_remote_cell(cell, endpoint, simulated=False,
@@ -258,21 +259,19 @@ def _run(args: argparse.Namespace) -> int:
 
 def _check_run_target(args: argparse.Namespace) -> None:
     """``--target vision|fused`` needs the follower's camera: the emulated one renders only for
-    emulated robots (``--local``); real robots would need a real camera source, and none is
-    configured (refused before any socket, process or file is opened, rather than pretending
-    with pictures of robots that are not there)."""
+    emulated robots (``--local``, or the simulated cell: ``--remote --simulated``); real
+    robots would need a real camera source, and none is configured (refused before any
+    socket, process or file is opened, rather than pretending with pictures of robots that
+    are not there)."""
     from stereotrack.errors import InvalidInputError
 
-    if args.target == "leader":
+    if args.target == "leader" or (args.remote is not None and args.simulated):
         return
-    got = f"--target {args.target}"
-    if args.remote is not None and args.simulated:
-        raise InvalidInputError("--target", "leader with --remote --simulated (the image target "
-                                "runs in `cell check --target` and `cell run --local`)", got)
     if args.remote is not None or not args.local:
         raise InvalidInputError("--target", "a camera source for the follower's images: none is "
                                 "configured for real robots (the emulated camera renders only "
-                                "for emulated robots: --local)", f"{got} on the real cell")
+                                "for emulated robots: --local, or --remote --simulated)",
+                                f"--target {args.target} on the real cell")
 
 
 def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001

@@ -94,11 +94,13 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
                          stop: threading.Event | None = None, ready: Any = None,
                          image: bool = True, rt_priority: int | None = None,
                          security: Any = None, brake: Any = None,
-                         video: Any = None) -> RemoteCellRecord:
+                         video: Any = None, target: str = "leader") -> RemoteCellRecord:
     """The simulated cell listening on ``endpoint`` (module docstring); ``ready()`` is called
     once it listens and runs; ``rt_priority``: its control loop's SCHED_FIFO priority;
     ``brake``: :meth:`~stereotrack.remote.sim_cell.SimulatedCell.run_paced`'s (what the brake
-    did is then the record's ``extra["stop_outcome"]``)."""
+    did is then the record's ``extra["stop_outcome"]``); ``target``: leader (the commanded
+    feedforward), vision or fused (the emulated camera, :mod:`stereotrack.cell.vision_target`:
+    its figures are the record's ``extra["vision"]``)."""
     from stereotrack.cell.dry_run import figures
     from stereotrack.remote.session import open_session
     from stereotrack.remote.sim_cell import SimulatedCell
@@ -107,9 +109,13 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
 
     stop = stop or threading.Event()
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
-    sim = SimulatedCell(cell, remote)
+    sim = SimulatedCell(cell, remote, "commanded" if target == "leader" else target)
     remote.control_clock = sim.robot_clock  # the robots' clock (remote_input's docstring)
-    session = open_session(listen=(endpoint,), security=security)
+    try:
+        session = open_session(listen=(endpoint,), security=security)
+    except BaseException:
+        sim.sessions.follower.source.close()
+        raise
     try:
         watch = _watch(session, security)
         recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image,
@@ -122,6 +128,7 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
         watch.close()
     finally:
         session.close()
+        sim.sessions.follower.source.close()  # an image target's camera process
     s = sim.sessions
     braked = brake is not None and brake.is_set() and stop.is_set()
     outcome = stop_outcome((s.follower, s.leader)) if braked else None
@@ -142,7 +149,8 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
          "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
          "peers": watch.figures(), "secure": security is not None,
-         "stop_outcome": outcome, "video": None if link.video is None else {
+         "stop_outcome": outcome, "target": target, "vision": fig.vision,
+         "video": None if link.video is None else {
              **link.video.figures(), "offers": link.video_signal.offers,
              "refused": link.video_signal.refused}})
 
@@ -151,7 +159,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                     duration_s: float | None = None, local: bool = False,
                     image: bool = True, realtime: Any = None,
                     security: Any = None, video: Any = None,
-                    recorder: Any = None) -> dict[str, Any]:
+                    recorder: Any = None, target: str = "leader") -> dict[str, Any]:
     """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
     or the simulated one) driven from the station over the link (``security``: module
     docstring), until SIGINT/SIGTERM or ``duration_s``. Returns the run's summary (as JSON-able
@@ -160,7 +168,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     settings (the simulated cell's control loop takes the priority); ``video``: a
     :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image); ``recorder`` (a
     :class:`~stereotrack.recording.Recorder`, robots over RSI only): both robots and the video
-    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`)."""
+    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`); ``target``: the
+    simulated cell's (:func:`serve_simulated_cell`; the robots over RSI take the leader's)."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 
@@ -170,7 +179,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
             rec = serve_simulated_cell(
                 cell, endpoint, duration_s=duration_s, stop=stop, image=image,
                 brake=stop, rt_priority=None if realtime is None else realtime.rt_priority,
-                security=security, video=video,
+                security=security, video=video, target=target,
                 ready=lambda: print(f"stereotrack cell run: simulated cell on {endpoint} "
                                     f"({'mutual TLS' if security else 'INSECURE'})",
                                     flush=True))
@@ -182,7 +191,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                 "setpoints": {"received": rec.received, "accepted": rec.accepted,
                               "applied": len(rec.applied)},
                 "dropped": rec.dropped, "faults": list(rec.faults),
-                "peers": rec.extra["peers"], "secure": rec.extra["secure"]}
+                "peers": rec.extra["peers"], "secure": rec.extra["secure"],
+                "target": target, "vision": rec.extra["vision"]}
     from stereotrack.cell.run import run_cell
 
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
