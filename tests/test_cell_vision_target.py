@@ -144,3 +144,42 @@ def test_cell_run_local_with_the_emulated_camera():
     assert v["latency_clock"] == "wall" and v["latency_ms"]["count"] == v["accepted"]
     assert 0 < v["latency_ms"]["median"] <= v["latency_ms"]["p99"]
     assert "images captured" in summary.format_text()
+
+
+def test_the_camera_process_never_blocks_and_its_end_is_a_stale_target_not_a_crash():
+    """Captures handed over while one is measured: the newest waits, an older waiting one is
+    dropped (counted); the process killed: ``failed`` says so, results come back empty and
+    submit still returns (the follower's target goes stale: the watchdog holds it)."""
+    import time
+
+    import numpy as np
+
+    from stereotrack.cell import default_cell_file
+    from stereotrack.cell.assemble import emulated_camera
+
+    cell = default_cell_file()
+    cam = emulated_camera(cell)
+    try:
+        leader = cell.leader_robot()
+        follower = cell.follower_robot()
+        camera = follower.camera_pose(np.radians(cell.follower.start_deg))
+        tool0 = leader.camera_pose(np.radians(cell.leader.start_deg))
+        t0 = time.perf_counter()
+        for k in range(3):  # one measured, one waiting (replacing the one before it)
+            cam.submit(0.1 * k, camera, tool0)
+        assert time.perf_counter() - t0 < 0.05 and cam.dropped == 1
+        got = []
+        for _ in range(2):  # the first, then the waiting one: 2 messages from the process
+            cam.wait()
+            got += cam.results()
+        assert [r.world.t_capture_s for r in got] == [0.0, 0.2]
+        assert all(r.world.measurement.ok for r in got)
+        assert got[0].measure_s > 0 and got[0].render_s > 0
+        cam._proc.kill()
+        cam._proc.join(10.0)
+        cam.submit(0.3, camera, tool0)
+        cam.wait(1.0)
+        assert cam.results() == [] and cam.failed is not None
+        cam.submit(0.4, camera, tool0)  # still returns
+    finally:
+        cam.close()

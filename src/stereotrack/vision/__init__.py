@@ -2,8 +2,11 @@
 the tracked point's position in the camera frame with its covariance
 (:mod:`stereotrack.vision.marker_measurement`), in the world with the picture's angle error
 (:mod:`stereotrack.vision.world_measurement`), in its own thread off the control cycle
-(:mod:`stereotrack.vision.marker_worker`), and the rendered truth it is checked against
-(:mod:`stereotrack.vision.marker_render`)."""
+(:mod:`stereotrack.vision.marker_worker`), the emulated camera in a process of its own, drawing
+and measuring each capture off the RSI answer path (:mod:`stereotrack.vision.
+emulated_camera_process`: ``cell check --target vision|fused``), the rendered truth it is
+checked against (:mod:`stereotrack.vision.marker_render`) and the cost per stereo pair
+(:mod:`stereotrack.vision.pair_cost`: ``stereotrack bench``)."""
 
 from stereotrack.vision.marker_measurement import (
     REJECTIONS,

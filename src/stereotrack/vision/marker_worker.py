@@ -12,7 +12,9 @@ picture is the useful one; ``dropped`` counts the replaced). Results keep their 
 so the estimator places them in the past where they belong
 (:class:`~stereotrack.estimation.FusedTargetEstimator`). OpenCV's detector and numpy release
 the GIL; for a cell whose control loop shares the core, run the worker in a process instead
-(the same two calls over a pipe).
+(the same two calls over a pipe: :class:`~stereotrack.vision.emulated_camera_process.
+EmulatedCameraProcess` does so for the emulated camera, which also draws the pictures there;
+this thread is for frames that are already in this process, e.g. a real camera's).
 
 ``close`` (or leaving the ``with`` block) stops the thread within ``join_timeout_s``.
 """
