@@ -183,3 +183,94 @@ def test_the_camera_process_never_blocks_and_its_end_is_a_stale_target_not_a_cra
         cam.submit(0.4, camera, tool0)  # still returns
     finally:
         cam.close()
+
+
+def _small_camera_cell_text(pf: int, pl: int) -> str:
+    """The shipped cell file on loopback ports with its camera at 640x480 (the same field of
+    view): a plug-in camera renders that fast."""
+    from importlib import resources
+
+    text = resources.files("stereotrack.cell").joinpath("cells/paper_lab.toml").read_text()
+    for old, new in (("width_px = 1920", "width_px = 640"), ("height_px = 1440", "height_px = 480"),
+                     ("fx_px = 2058.7", "fx_px = 686.23"), ("fy_px = 2058.7", "fy_px = 686.23"),
+                     ("cx_px = 959.5", "cx_px = 319.5"), ("cy_px = 719.5", "cy_px = 239.5"),
+                     ('server_ip = "192.168.1.1"', 'server_ip = "127.0.0.1"'),
+                     ("port = 49152", f"port = {pf}"), ("port = 49153", f"port = {pl}")):
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+def test_cell_run_with_a_camera_source_measures_its_frames(monkeypatch):
+    """``cell run --target vision --camera MODULE:FACTORY``: a plug-in camera (the marker drawn
+    2 m ahead of the rig in every frame, at the cell file's 640x480) against two emulated
+    controllers: its frames are placed at the follower's recorded poses and measured in their
+    own thread; the target the follower gets is that point (counted from the frames measured
+    and accepted, not from wall time)."""
+    import dataclasses
+    import sys
+    import time
+    import types
+
+    import numpy as np
+
+    from stereotrack.cell.cell_file import parse_cell_file
+    from stereotrack.cell.dry_run import emulator_config
+    from stereotrack.cell.run import run_cell
+    from stereotrack.cli.cell import _camera_feed
+    from stereotrack.rsi.emulation.workers import emulator_workers
+    from stereotrack.video.rig import CameraRig
+    from stereotrack.vision import MarkerPairRenderer
+
+    pf, pl = free_port(), free_port()
+    cell = parse_cell_file(_small_camera_cell_text(pf, pl))
+    rig = CameraRig.from_cell(cell)
+    T = np.diag([1.0, -1.0, -1.0, 1.0])  # the marker's face toward the rig, 2 m ahead
+    T[2, 3] = 2.0
+
+    def make(size_px, eyes, fps):
+        assert tuple(size_px) == rig.size_px and eyes == 2
+        renderer = MarkerPairRenderer(rig, cell.marker, seed=3)
+
+        def grab():
+            time.sleep(1.0 / fps)
+            return list(renderer.render([T], corner_noise_px=0.2).eyes)
+        return grab
+
+    plugin = types.ModuleType("vision_cam_plugin")
+    plugin.make = make
+    monkeypatch.setitem(sys.modules, "vision_cam_plugin", plugin)
+    camera = _camera_feed("vision_cam_plugin:make", cell)
+    with emulator_workers(2, "test-cell-run-camera") as (wf, wl):
+        def start():
+            wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
+                                         timeout_packets=None), ("127.0.0.1", pl), 120.0)
+            wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
+                     ("127.0.0.1", pf), 120.0, 0.002)
+
+        summary = run_cell(cell, input_kind="scripted", duration_s=4.0, local=True,
+                           on_start=start, scripted_leader_no_operator=True, target="vision",
+                           camera=camera)
+        f = wf.result(120.0)
+        wl.result(120.0)
+    assert f.fault is None and summary.failure() is None
+    v = summary.to_dict()["vision"]
+    assert v["camera_failed"] is None and v["images"] >= 5 and v["measured"] >= 5
+    assert v["accepted"] >= 5 and v["latency_clock"] == "wall"
+    assert 0 < v["latency_ms"]["median"] <= v["latency_ms"]["p99"]
+    # the picture shows the tracked point (the target point, off the marker's centre) where
+    # the plug-in drew it: theta_image = atan2(|p_xy|, p_z), p = T p_marker_point
+    from stereotrack.vision import tracked_point_in_marker_m
+
+    p = T[:3, :3] @ tracked_point_in_marker_m(cell.marker, cell.target_point_m) + T[:3, 3]
+    theta = math.degrees(math.atan2(math.hypot(p[0], p[1]), p[2]))
+    assert abs(v["image_error_deg"]["max"] - theta) < 0.3
+    assert camera.no_pose >= 0 and camera._stop.is_set()  # closed with the run
+
+
+def test_cell_run_camera_needs_an_image_target_and_a_real_source(capsys):
+    assert main(["cell", "run", "--camera", "0"]) == 2
+    assert "--camera" in capsys.readouterr().err
+    assert main(["cell", "run", "--target", "vision", "--camera", "/no/such/camera.avi"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--camera" in err

@@ -137,7 +137,7 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
              recorder: Any = None, on_sessions: Any = None,
              scripted_leader_no_operator: bool = False,
              realtime: Any = None, on_recording: Any = None,
-             target: str = "leader") -> CellRunSummary:
+             target: str = "leader", camera: Any = None) -> CellRunSummary:
     """Serve both robots until stopped (module docstring); ``on_start`` is called once both
     sockets are bound and the loop runs; ``operator`` replaces the cell file's input;
     ``scripted_leader_no_operator`` lets a scripted input drive the leader (emulated robots);
@@ -147,8 +147,9 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
     ``on_recording(recorder)`` once the recorder's writer runs (the video records into it);
     ``realtime``
     (:class:`~stereotrack.rsi.timing.realtime.RealtimeSettings`): the server's; ``target``:
-    leader (the commanded feedforward), vision or fused (the emulated camera: emulated robots
-    only, :mod:`stereotrack.cell.vision_target`)."""
+    leader (the commanded feedforward), vision or fused (:mod:`stereotrack.cell.vision_target`)
+    from ``camera`` (a :class:`~stereotrack.cell.camera_feed.CameraFeed`, closed at the end;
+    None: the emulated camera, for emulated robots only)."""
     from contextlib import ExitStack
 
     from stereotrack.cell.assemble import assemble
@@ -159,9 +160,12 @@ def run_cell(cell: CellFile, *, input_kind: str | None = None, duration_s: float
         cell, input_kind, scripted_leader_no_operator=scripted_leader_no_operator)
     with ExitStack() as stack:
         stack.callback(operator.close)
+        if camera is not None:
+            stack.callback(camera.close)
         sessions = assemble(cell, operator, local=local, duration_s=duration_s,
                             t0_s=time.perf_counter(),
-                            estimate="commanded" if target == "leader" else target)
+                            estimate="commanded" if target == "leader" else target,
+                            camera=camera)
         stack.callback(sessions.follower.source.close)
         if on_sessions is not None:
             on_sessions(sessions, stack)

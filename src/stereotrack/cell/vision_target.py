@@ -10,7 +10,9 @@ path), on the server's clock:
    q_f, and the leader's tool0 T_world_tool0 = FK_l(q_l) at its last measured joints (the
    emulated camera: :class:`~stereotrack.vision.emulated_camera_process.EmulatedCameraProcess`,
    which renders, measures and turns into the world in a process of its own; the capture is
-   handed over, never waited for);
+   handed over, never waited for); a real camera captures by itself
+   (:class:`~stereotrack.cell.camera_feed.CameraFeed`): each cycle's T_world_camera is
+   recorded for it instead, to place its frames at their capture;
 2. the captures measured since, into the fused estimator
    (:class:`~stereotrack.estimation.FusedTargetEstimator`) at their capture time t_c (late and
    out of order as they come);
@@ -107,6 +109,7 @@ class VisionTarget:
         self.lockstep_latency_s = lockstep_latency_s
         self.joints_period_s = float(joints_period_s)
         self._t_capture_last = -math.inf
+        self._t_pose_last = -math.inf
         self._t_leader_last = -math.inf
         self._t_position_last = -math.inf
         self._new: list[tuple[float, float]] = []
@@ -171,15 +174,23 @@ class VisionTarget:
         if last is None or leader is None or not last.q_measured_rad or \
                 not leader.q_measured_rad:
             return
-        if last.t_s - self._t_capture_last < self.camera_period_s - 1e-9:
+        records = getattr(self.camera, "records_poses", False)  # a real camera's feed
+        due = last.t_s - self._t_capture_last >= self.camera_period_s - 1e-9
+        if not (due or records) or last.t_s == self._t_pose_last:
+            return
+        self._t_pose_last = last.t_s
+        camera = f.robot.camera_pose(np.asarray(last.q_measured_rad))
+        if records:
+            self.camera.record_pose(last.t_s, camera)
+        if not due:
             return
         self._t_capture_last = last.t_s
         if self.started_at_s is None:
             self.started_at_s = last.t_s
-        camera = f.robot.camera_pose(np.asarray(last.q_measured_rad))
         tool0 = self.leader_robot.camera_pose(np.asarray(leader.q_measured_rad))
-        self.camera.submit(last.t_s, camera, tool0)
-        self.captured += 1
+        if not records:
+            self.camera.submit(last.t_s, camera, tool0)
+            self.captured += 1
         d = tool0[0] + tool0[1] @ self.p_tool_m - camera[0]
         e3 = camera[1][:, 2]
         self.kinematic_error.append(
@@ -236,7 +247,7 @@ class VisionTarget:
         cam = self.camera
         return {
             "target": self.target,
-            "images": self.captured,
+            "images": int(getattr(cam, "frames", self.captured)),
             "measured": int(getattr(cam, "measured", len(self.measure_s))),
             "accepted": self.accepted,
             "rejected": sum(self.rejections.values()),

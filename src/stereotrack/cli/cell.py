@@ -8,6 +8,7 @@ import argparse
 import sys
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
 from stereotrack.cli.record_option import (
@@ -115,10 +116,14 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    help="the operator at a remote station (stereotrack station --connect): "
                    "listen on this Zenoh endpoint, e.g. quic/0.0.0.0:7447 (with --keys; "
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
-    _target_option(r, "with --local or --remote --simulated only (emulated robots: the "
-                   "emulated camera renders the marker from their measured joints); real "
-                   "robots need a real camera source, which the cell file does not configure "
-                   "yet: refused")
+    _target_option(r, "the camera of --camera SOURCE; without it the emulated camera (it "
+                   "renders the marker from the measured joints), for emulated robots only "
+                   "(--local, or --remote --simulated): on real robots refused")
+    r.add_argument("--camera", default=None, metavar="SOURCE",
+                   help="with --target vision|fused: the follower's camera, any source --video "
+                   "takes (a device, DEVICE,DEVICE, a video file, gst:PIPELINE, MODULE:FACTORY) "
+                   "at the cell file's camera size; its frames placed at the follower's "
+                   "measured pose at their capture and measured in a thread of their own")
     r.add_argument("--simulated", action="store_true",
                    help="with --remote: the simulated cell (emulated robots in this process)")
     r.add_argument("--video", default=None, metavar="SOURCE",
@@ -210,6 +215,7 @@ def _run(args: argparse.Namespace) -> int:
     _check_run_target(args)
     cell = load_cell_file(args.cell)
     _check_run_input(args, cell)
+    camera = None if args.camera is None else _camera_feed(args.camera, cell)
     if args.remote is not None:
         from stereotrack.cli.cell_keys import cell_link_security
         from stereotrack.remote.cell_side import run_remote_cell
@@ -245,7 +251,7 @@ def _run(args: argparse.Namespace) -> int:
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,
                            local=args.local, on_live=put, recorder=rec, realtime=realtime,
                            scripted_leader_no_operator=args.scripted_leader_no_operator,
-                           target=args.target)
+                           target=args.target, camera=camera)
     flush_repeated_warnings()
     print(summary.format_text())
     if args.stats_json is not None:
@@ -265,13 +271,42 @@ def _check_run_target(args: argparse.Namespace) -> None:
     are not there)."""
     from stereotrack.errors import InvalidInputError
 
+    if args.camera is not None:
+        if args.target == "leader":
+            raise InvalidInputError("--camera", "with --target vision or fused (the leader's "
+                                    "target takes no camera)", f"--camera {args.camera}")
+        if args.remote is not None:
+            raise InvalidInputError("--camera", "without --remote (the remote cell's target "
+                                    "camera is not wired yet)", f"--camera {args.camera}")
+        return
     if args.target == "leader" or (args.remote is not None and args.simulated):
         return
     if args.remote is not None or not args.local:
-        raise InvalidInputError("--target", "a camera source for the follower's images: none is "
-                                "configured for real robots (the emulated camera renders only "
-                                "for emulated robots: --local, or --remote --simulated)",
-                                f"--target {args.target} on the real cell")
+        raise InvalidInputError("--target", "a camera source for the follower's images "
+                                "(--camera SOURCE): none is configured (the emulated camera "
+                                "renders only for emulated robots: --local, or --remote "
+                                "--simulated)", f"--target {args.target} on the real cell")
+
+
+def _camera_feed(spec: str, cell) -> Any:  # noqa: ANN001
+    """``--camera SOURCE`` opened at the cell file's camera (refused in one line when it cannot
+    be), its frames measured for the target (:class:`~stereotrack.cell.camera_feed.
+    CameraFeed`)."""
+    from stereotrack.cell.camera_feed import CameraFeed
+    from stereotrack.errors import InvalidInputError
+    from stereotrack.video.open_source import open_source
+    from stereotrack.video.rig import CameraRig
+    from stereotrack.video.source_errors import CameraSourceError
+    from stereotrack.vision import tracked_point_in_marker_m
+
+    try:
+        source = open_source(spec, cell=cell)
+    except CameraSourceError as exc:
+        raise InvalidInputError("--camera", "a camera (a device, a video file, gst:PIPELINE, "
+                                "MODULE:FACTORY) at the cell file's camera size", str(exc)
+                                ) from None
+    return CameraFeed(source, CameraRig.from_cell(cell), cell.marker,
+                      tracked_point_in_marker_m(cell.marker, cell.target_point_m))
 
 
 def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001
