@@ -124,17 +124,17 @@ def test_cell_run_local_with_the_emulated_camera():
             .replace("port = 49152", f"port = {pf}").replace("port = 49153", f"port = {pl}"))
     cell = parse_cell_file(text)
     # no RSI timeout in the emulated robots (a loaded machine's late answers are not the
-    # subject); they run until the server's Stop
+    # subject); they run until the server's Stop, or 20 s (a Stop answer that came too late)
     with emulator_workers(2, "test-cell-run-vision") as (wf, wl):
         def start():
             wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
-                                         timeout_packets=None), ("127.0.0.1", pl), 120.0)
+                                         timeout_packets=None), ("127.0.0.1", pl), 20.0)
             wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
-                     ("127.0.0.1", pf), 120.0, 0.002)
+                     ("127.0.0.1", pf), 20.0, 0.002)
 
         summary = run_cell(cell, input_kind="scripted", duration_s=4.0, local=True,
                            on_start=start, scripted_leader_no_operator=True, target="vision")
-        f, lead = wf.result(120.0), wl.result(120.0)
+        f, lead = wf.result(60.0), wl.result(60.0)
     assert f.fault is None and lead.fault is None
     js = summary.to_dict()
     assert js["target"] == "vision" and summary.failure() is None
@@ -241,23 +241,28 @@ def test_cell_run_with_a_camera_source_measures_its_frames(monkeypatch):
     plugin.make = make
     monkeypatch.setitem(sys.modules, "vision_cam_plugin", plugin)
     camera = _camera_feed("vision_cam_plugin:make", cell)
+    # the emulated robots end on the server's Stop, or after 20 s: with the plug-in's drawing
+    # and the measuring in this process, the GIL is busy and a Stop answer can come too late
+    # for a robot (it then keeps sending to a server that is gone)
     with emulator_workers(2, "test-cell-run-camera") as (wf, wl):
         def start():
             wl.start(dataclasses.replace(emulator_config(cell.leader), ipoc_start=7_000_000,
-                                         timeout_packets=None), ("127.0.0.1", pl), 120.0)
+                                         timeout_packets=None), ("127.0.0.1", pl), 20.0)
             wf.start(dataclasses.replace(emulator_config(cell.follower), timeout_packets=None),
-                     ("127.0.0.1", pf), 120.0, 0.002)
+                     ("127.0.0.1", pf), 20.0, 0.002)
 
         summary = run_cell(cell, input_kind="scripted", duration_s=4.0, local=True,
                            on_start=start, scripted_leader_no_operator=True, target="vision",
                            camera=camera)
-        f = wf.result(120.0)
-        wl.result(120.0)
+        f = wf.result(60.0)
+        wl.result(60.0)
     assert f.fault is None and summary.failure() is None
     v = summary.to_dict()["vision"]
     assert v["camera_failed"] is None and v["images"] >= 5 and v["measured"] >= 5
     assert v["accepted"] >= 5 and v["latency_clock"] == "wall"
     assert 0 < v["latency_ms"]["median"] <= v["latency_ms"]["p99"]
+    assert v["latency_after_render_ms"] == v["latency_ms"] and v["render_ms"] is None
+    assert 0 < v["measure_ms"]["median"] <= v["measure_ms"]["p99"]
     # the picture shows the tracked point (the target point, off the marker's centre) where
     # the plug-in drew it: theta_image = atan2(|p_xy|, p_z), p = T p_marker_point
     from stereotrack.vision import tracked_point_in_marker_m

@@ -106,8 +106,9 @@ class CameraFeed:
         return None
 
     def results(self) -> list[CameraResult]:
-        """The frames measured since the last call, oldest first (never blocks)."""
-        return [CameraResult(0, w, math.nan, math.nan) for w in self._worker.results()]
+        """The frames measured since the last call, oldest first, with their measuring time
+        (no rendering: NaN); never blocks."""
+        return [CameraResult(0, w, math.nan, dt) for w, dt in self._worker.timed_results()]
 
     def wait(self, timeout_s: float = 30.0) -> None:
         return None

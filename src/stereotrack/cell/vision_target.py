@@ -215,7 +215,8 @@ class VisionTarget:
             got = self.estimator.update_vision(w.t_capture_s, w.p_world_m, w.cov_world_m2)
             if got in (UpdateResult.ACCEPTED, UpdateResult.REACQUIRED):
                 self.accepted += 1
-                self._new.append((w.t_capture_s, r.render_s))
+                self._new.append((w.t_capture_s,  # a real camera renders nothing (NaN)
+                                  r.render_s if math.isfinite(r.render_s) else 0.0))
                 self._t_position_last = max(self._t_position_last, w.t_capture_s)
             else:  # the filter's gate, or older than its window
                 self._refused(str(got).removeprefix("rejected_"))

@@ -47,7 +47,7 @@ class MarkerWorker:
         self._join_timeout_s = join_timeout_s
         self._cond = threading.Condition()
         self._waiting: tuple[VideoFrame, tuple[np.ndarray, np.ndarray]] | None = None
-        self._done: deque[WorldMarkerMeasurement] = deque()
+        self._done: deque[tuple[WorldMarkerMeasurement, float]] = deque()
         self._stop = False
         self.dropped = 0
         self.measured = 0
@@ -68,6 +68,10 @@ class MarkerWorker:
 
     def results(self) -> list[WorldMarkerMeasurement]:
         """The measurements finished since the last call (refusals included), oldest first."""
+        return [w for w, _ in self.timed_results()]
+
+    def timed_results(self) -> list[tuple[WorldMarkerMeasurement, float]]:
+        """:meth:`results` with each one's measuring time [s] (wall, in the thread)."""
         with self._cond:
             out = list(self._done)
             self._done.clear()
@@ -87,9 +91,10 @@ class MarkerWorker:
             t0 = time.perf_counter()
             result = in_world(self._measurer.measure(frame), pose)
             with self._cond:
-                self.busy_s += time.perf_counter() - t0
+                dt = time.perf_counter() - t0
+                self.busy_s += dt
                 self.measured += 1
-                self._done.append(result)
+                self._done.append((result, dt))
 
     def close(self) -> None:
         with self._cond:
