@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -57,11 +58,15 @@ import numpy as np
 from stereotrack.rsi.pc.targets import TargetState
 from stereotrack.vision.latency_figures import percentiles_ms
 
-__all__ = ["IMAGE_TARGETS", "JOINTS_PERIOD_S", "VisionTarget", "figures_text", "ms_text"]
+__all__ = ["IMAGE_TARGETS", "JOINTS_PERIOD_S", "SAMPLES_KEPT", "VisionTarget", "figures_text",
+           "ms_text"]
 
 IMAGE_TARGETS = ("vision", "fused")
 JOINTS_PERIOD_S = 0.012
 """``fused``: the leader's joints (and command) into the filter this often (module docstring)."""
+SAMPLES_KEPT = 120_000
+"""The figures' samples kept (latencies, costs, pointing errors): the last ~hour of a 30 fps
+camera (a cell runs for hours; the counts are the whole run's)."""
 _STALE_MARGIN_S = 0.1
 """The filter's staleness: an image period and this (a result late, not missing)."""
 
@@ -113,16 +118,16 @@ class VisionTarget:
         self._t_leader_last = -math.inf
         self._t_position_last = -math.inf
         self._new: list[tuple[float, float]] = []
-        self.latency_s: list[float] = []
-        self.latency_after_render_s: list[float] = []
-        self.render_s: list[float] = []
-        self.measure_s: list[float] = []
-        self.image_error: list[tuple[float, float]] = []
+        self.latency_s: deque[float] = deque(maxlen=SAMPLES_KEPT)
+        self.latency_after_render_s: deque[float] = deque(maxlen=SAMPLES_KEPT)
+        self.render_s: deque[float] = deque(maxlen=SAMPLES_KEPT)
+        self.measure_s: deque[float] = deque(maxlen=SAMPLES_KEPT)
+        self.image_error: deque[tuple[float, float]] = deque(maxlen=SAMPLES_KEPT)
         """(t_capture [s], theta_image [rad]) of each measured image (NaN: refused)."""
         self.image_status: tuple[int, float] = (0, math.nan)
         """(how many images were measured, the newest one's theta_image [rad]; NaN: refused),
         for a recording (:class:`~stereotrack.recording.taps.SessionTap`)."""
-        self.kinematic_error: list[tuple[float, float]] = []
+        self.kinematic_error: deque[tuple[float, float]] = deque(maxlen=SAMPLES_KEPT)
         """(t_capture [s], the kinematic pointing error [rad]) at each capture."""
         self.p_tool_m = np.asarray(p_tool_m, dtype=float)
         self.captured = 0
@@ -146,8 +151,8 @@ class VisionTarget:
         e = self.estimator.predict(t_s)
         if self._new:
             t_now = t_s if self.lockstep_latency_s is not None else time.perf_counter()
-            self.latency_s += [t_now - t for t, _ in self._new]
-            self.latency_after_render_s += [t_now - t - r for t, r in self._new]
+            self.latency_s.extend(t_now - t for t, _ in self._new)
+            self.latency_after_render_s.extend(t_now - t - r for t, r in self._new)
             self._new.clear()
         if e is None:
             return None
@@ -266,7 +271,8 @@ class VisionTarget:
         }
 
 
-def _max_rms_deg(samples: list[tuple[float, float]], from_s: float) -> dict[str, float] | None:
+def _max_rms_deg(samples: deque[tuple[float, float]], from_s: float
+                 ) -> dict[str, float] | None:
     """{"max", "rms"} in degrees of the finite angles [rad] from ``from_s`` on (None: none)."""
     deg = np.degrees([e for t, e in samples if t >= from_s])
     deg = deg[np.isfinite(deg)]
