@@ -8,6 +8,7 @@ import argparse
 import sys
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
 from stereotrack.cli.record_option import (
@@ -78,6 +79,9 @@ def _register_check(cell: argparse._SubParsersAction) -> None:
                    help="keep the generated controller files in DIR (default: a temporary "
                    "folder)")
     c.add_argument("--seed", type=int, default=0, help="the scripted operator's seed")
+    _target_option(c, "one run with the emulated camera: the marker rendered from the robots' "
+                   "measured joints and measured in a process of its own (default: leader, "
+                   "its three estimates)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead")
     add_realtime_arguments(c, who="the server and both emulated controllers (over loopback)")
     _view_options(c)
@@ -113,6 +117,15 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    help="the operator at a remote station (stereotrack station --connect): "
                    "listen on this Zenoh endpoint, e.g. quic/0.0.0.0:7447 (with --keys; "
                    "udp/... with --insecure; extra 'remote'; docs/remote.md)")
+    _target_option(r, "the camera of --camera SOURCE; without it the emulated camera (it "
+                   "renders the marker from the measured joints), for emulated robots only "
+                   "(--local, or --remote --simulated): on real robots refused", ros2=True)
+    add_ros2_arguments(r, target=False)
+    r.add_argument("--camera", default=None, metavar="SOURCE",
+                   help="with --target vision|fused: the follower's camera, any source --video "
+                   "takes (a device, DEVICE,DEVICE, a video file, gst:PIPELINE, MODULE:FACTORY) "
+                   "at the cell file's camera size; its frames placed at the follower's "
+                   "measured pose at their capture and measured in a thread of their own")
     r.add_argument("--simulated", action="store_true",
                    help="the simulated cell (emulated robots in this process): with --remote, "
                    "driven from the station; with --ros2 alone, the leader on the scripted "
@@ -129,6 +142,18 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
     _view_options(r)
     add_record_argument(r)
     r.set_defaults(func=_run)
+
+
+def _target_option(p: argparse.ArgumentParser, vision: str, *, ros2: bool = False) -> None:
+    p.add_argument("--target", choices=("leader", "vision", "fused", *(("ros2",) if ros2 else ())),
+                   default="leader",
+                   help="where the follower's target comes from: leader (the leader's measured "
+                   "joints and commanded motion), vision (the leader's marker measured in the "
+                   "follower's stereo camera), fused (both in one filter)"
+                   + (", ros2 (a geometry_msgs/PointStamped on /stereotrack/target_in in world "
+                      "or a robot's base_link; needs --ros2; no sample for the target "
+                      "watchdog's 0.1 s: the follower holds)" if ros2 else "")
+                   + "; vision and fused: " + vision)
 
 
 def _view_options(p: argparse.ArgumentParser) -> None:
@@ -158,7 +183,7 @@ def _check(args: argparse.Namespace) -> int:
     import math
 
     from stereotrack.cell import load_cell_file
-    from stereotrack.cell.check import check_cell
+    from stereotrack.cell.check import TARGET_RUNS, check_cell
     from stereotrack.cli.arguments import output_dir
     from stereotrack.cli.log_lines import flush_repeated_warnings
     from stereotrack.errors import InvalidInputError
@@ -176,8 +201,9 @@ def _check(args: argparse.Namespace) -> int:
     with _viewer(args, cell, "stereotrack cell check") as put:
         report = check_cell(cell, args.duration_s, controller=args.controller,
                             in_process=args.in_process, files_dir=args.out, seed=args.seed,
-                            on_live=put, record=per_run_recording(args, "cell check", args.cell),
-                            realtime=realtime)
+                            on_live=put, record=per_run_recording(args, "cell check", args.cell,
+                                                          TARGET_RUNS[args.target]),
+                            realtime=realtime, target=args.target)
     flush_repeated_warnings()
     if args.json:
         print(json_dumps(report.to_dict()))
@@ -193,21 +219,26 @@ def _run(args: argparse.Namespace) -> int:
     if args.stats_json is not None:
         output_file(args.stats_json, "--stats-json")
     realtime = realtime_settings(args)
+    _check_run_target(args)
     cell = load_cell_file(args.cell)
     _check_run_input(args, cell)
     check_ros2_arguments(args)
+    camera = None if args.camera is None else _camera_feed(args.camera, cell)
     with ros2_bridge(args) as bridge:
-        target = bridge.target_source() if args.target == "ros2" else None
-        return _run_with(args, cell, realtime, bridge, target)
+        source = bridge.target_source() if args.target == "ros2" else None
+        return _run_with(args, cell, realtime, bridge, source, camera)
 
 
-def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int:  # noqa: ANN001
+def _run_with(args: argparse.Namespace, cell, realtime, bridge, source,  # noqa: ANN001
+              camera) -> int:  # noqa: ANN001
     """``cell run`` once its checks passed: on the remote link, the simulated cell on ROS 2, or
-    both robots over RSI (``bridge``: the ROS 2 bridge or None; ``target``: the follower's
-    target source instead of the leader's point, or None)."""
+    both robots over RSI (``bridge``: the ROS 2 bridge or None; ``source``: the follower's
+    target source instead of the leader's point, or None: ``--target ros2``; ``camera``: the
+    feed of ``--camera``, or None)."""
     from stereotrack.cell.run import run_cell
     from stereotrack.cli.log_lines import flush_repeated_warnings
 
+    image = args.target if args.target in ("vision", "fused") else "leader"
     if args.remote is not None:
         from stereotrack.cli.cell_keys import cell_link_security
         from stereotrack.remote.cell_side import run_remote_cell
@@ -226,13 +257,14 @@ def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int: 
         if args.simulated:  # refused in _check_run_input when recording
             out = run_remote_cell(cell, endpoint, simulated=True, duration_s=args.duration_s,
                                   local=args.local, realtime=realtime, security=security,
-                                  video=video, ros2=bridge, target=target)
+                                  video=video, ros2=bridge, target=image,
+                                  target_source=source)
         else:
             with recording(args, "cell run", cell_file=cell_text(args.cell)) as rec:
                 out = run_remote_cell(cell, endpoint, simulated=False,
                                       duration_s=args.duration_s, local=args.local,
                                       realtime=realtime, security=security, video=video,
-                                      recorder=rec, ros2=bridge, target=target)
+                                      recorder=rec, ros2=bridge, target_source=source)
         print(json_dumps(out))
         if out.get("failure"):
             print(f"stereotrack cell run: {out['failure']}", file=sys.stderr)
@@ -242,7 +274,7 @@ def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int: 
         from stereotrack.cli.cell_simulated import run_simulated_cell
 
         out = run_simulated_cell(
-            cell, duration_s=args.duration_s, ros2=bridge, target=target,
+            cell, duration_s=args.duration_s, ros2=bridge, target=source,
             rt_priority=realtime.rt_priority, ready=lambda: print(
                 "stereotrack cell run: the simulated cell on ROS 2, domain "
                 f"{bridge.options.domain_id}", flush=True))
@@ -253,7 +285,7 @@ def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int: 
         summary = run_cell(cell, input_kind=args.input, duration_s=args.duration_s,
                            local=args.local, on_live=put, recorder=rec, realtime=realtime,
                            scripted_leader_no_operator=args.scripted_leader_no_operator,
-                           ros2=bridge, target=target)
+                           ros2=bridge, target=image, camera=camera, target_source=source)
     flush_repeated_warnings()
     print(summary.format_text())
     if args.stats_json is not None:
@@ -263,6 +295,53 @@ def _run_with(args: argparse.Namespace, cell, realtime, bridge, target) -> int: 
         print(f"stereotrack cell run: {failure}", file=sys.stderr)
         return 1
     return 0
+
+
+def _check_run_target(args: argparse.Namespace) -> None:
+    """``--target vision|fused`` needs the follower's camera: the emulated one renders only for
+    emulated robots (``--local``, or the simulated cell: ``--remote --simulated``); real
+    robots would need a real camera source, and none is configured (refused before any
+    socket, process or file is opened, rather than pretending with pictures of robots that
+    are not there)."""
+    from stereotrack.errors import InvalidInputError
+
+    if args.camera is not None:
+        if args.target not in ("vision", "fused"):
+            raise InvalidInputError("--camera", f"with --target vision or fused (the "
+                                    f"{args.target} target takes no camera)",
+                                    f"--camera {args.camera}")
+        if args.remote is not None:
+            raise InvalidInputError("--camera", "without --remote (the remote cell's target "
+                                    "camera is not wired yet)", f"--camera {args.camera}")
+        return
+    if args.target in ("leader", "ros2") or (args.remote is not None and args.simulated):
+        return
+    if args.remote is not None or not args.local:
+        raise InvalidInputError("--target", "a camera source for the follower's images "
+                                "(--camera SOURCE): none is configured (the emulated camera "
+                                "renders only for emulated robots: --local, or --remote "
+                                "--simulated)", f"--target {args.target} on the real cell")
+
+
+def _camera_feed(spec: str, cell) -> Any:  # noqa: ANN001
+    """``--camera SOURCE`` opened at the cell file's camera (refused in one line when it cannot
+    be), its frames measured for the target (:class:`~stereotrack.cell.camera_feed.
+    CameraFeed`)."""
+    from stereotrack.cell.camera_feed import CameraFeed
+    from stereotrack.errors import InvalidInputError
+    from stereotrack.video.open_source import open_source
+    from stereotrack.video.rig import CameraRig
+    from stereotrack.video.source_errors import CameraSourceError
+    from stereotrack.vision import tracked_point_in_marker_m
+
+    try:
+        source = open_source(spec, cell=cell)
+    except CameraSourceError as exc:
+        raise InvalidInputError("--camera", "a camera (a device, a video file, gst:PIPELINE, "
+                                "MODULE:FACTORY) at the cell file's camera size", str(exc)
+                                ) from None
+    return CameraFeed(source, CameraRig.from_cell(cell), cell.marker,
+                      tracked_point_in_marker_m(cell.marker, cell.target_point_m))
 
 
 def _check_run_input(args: argparse.Namespace, cell) -> None:  # noqa: ANN001

@@ -94,14 +94,17 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
                          stop: threading.Event | None = None, ready: Any = None,
                          image: bool = True, rt_priority: int | None = None,
                          security: Any = None, brake: Any = None,
-                         video: Any = None, ros2: Any = None,
-                         target: Any = None) -> RemoteCellRecord:
+                         video: Any = None, ros2: Any = None, target: str = "leader",
+                         target_source: Any = None) -> RemoteCellRecord:
     """The simulated cell listening on ``endpoint`` (module docstring); ``ready()`` is called
     once it listens and runs; ``rt_priority``: its control loop's SCHED_FIFO priority;
     ``brake``: :meth:`~stereotrack.remote.sim_cell.SimulatedCell.run_paced`'s (what the brake
     did is then the record's ``extra["stop_outcome"]``); ``ros2`` (a
-    :class:`stereotrack.ros2.Ros2Bridge`) publishes both robots; ``target``: the follower's
-    target source instead of the leader's point."""
+    :class:`stereotrack.ros2.Ros2Bridge`) publishes both robots; ``target``: leader (the
+    commanded feedforward), vision or fused (the emulated camera,
+    :mod:`stereotrack.cell.vision_target`: its figures are the record's ``extra["vision"]``);
+    ``target_source``: the follower's target source instead of the leader's point
+    (``--target ros2``)."""
     from stereotrack.cell.dry_run import figures
     from stereotrack.remote.session import open_session
     from stereotrack.remote.sim_cell import SimulatedCell
@@ -110,9 +113,14 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
 
     stop = stop or threading.Event()
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
-    sim = SimulatedCell(cell, remote, target=target)
+    sim = SimulatedCell(cell, remote, "commanded" if target == "leader" else target,
+                        target=target_source)
     remote.control_clock = sim.robot_clock  # the robots' clock (remote_input's docstring)
-    session = open_session(listen=(endpoint,), security=security)
+    try:
+        session = open_session(listen=(endpoint,), security=security)
+    except BaseException:
+        sim.sessions.follower.source.close()
+        raise
     try:
         watch = _watch(session, security)
         recorder, link = attach_remote(cell, sim.sessions, session, remote, image=image,
@@ -127,6 +135,7 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
         watch.close()
     finally:
         session.close()
+        sim.sessions.follower.source.close()  # an image target's camera process
     s = sim.sessions
     braked = brake is not None and brake.is_set() and stop.is_set()
     outcome = stop_outcome((s.follower, s.leader)) if braked else None
@@ -147,7 +156,8 @@ def serve_simulated_cell(cell: Any, endpoint: str, *, duration_s: float | None =
          "leader_travel_m": fig.leader_travel_m, "min_clearance_m": fig.min_clearance_m,
          "image_level_changes": link.rate.changes, "max_lag_s": sim.max_lag_s,
          "peers": watch.figures(), "secure": security is not None,
-         "stop_outcome": outcome, "video": None if link.video is None else {
+         "stop_outcome": outcome, "target": target, "vision": fig.vision,
+         "video": None if link.video is None else {
              **link.video.figures(), "offers": link.video_signal.offers,
              "refused": link.video_signal.refused}})
 
@@ -156,8 +166,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                     duration_s: float | None = None, local: bool = False,
                     image: bool = True, realtime: Any = None,
                     security: Any = None, video: Any = None,
-                    recorder: Any = None, ros2: Any = None,
-                    target: Any = None) -> dict[str, Any]:
+                    recorder: Any = None, ros2: Any = None, target: str = "leader",
+                    target_source: Any = None) -> dict[str, Any]:
     """``stereotrack cell run --remote ENDPOINT [--simulated]``: the cell (its robots over RSI,
     or the simulated one) driven from the station over the link (``security``: module
     docstring), until SIGINT/SIGTERM or ``duration_s``. Returns the run's summary (as JSON-able
@@ -166,8 +176,9 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
     settings (the simulated cell's control loop takes the priority); ``video``: a
     :class:`~stereotrack.video.video_spec.VideoSpec` (None: the JPEG image); ``recorder`` (a
     :class:`~stereotrack.recording.Recorder`, robots over RSI only): both robots and the video
-    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`); ``ros2`` and
-    ``target``: :func:`serve_simulated_cell`'s."""
+    (encoded in the video's process: :mod:`stereotrack.video.recorded_video`); ``ros2``,
+    ``target`` and ``target_source``: the simulated cell's (:func:`serve_simulated_cell`; the
+    robots over RSI take the leader's point or ``target_source``)."""
     from stereotrack.remote.session import open_session
     from stereotrack.stopping import note_outcome, on_stop
 
@@ -178,6 +189,7 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                 cell, endpoint, duration_s=duration_s, stop=stop, image=image,
                 brake=stop, rt_priority=None if realtime is None else realtime.rt_priority,
                 security=security, video=video, ros2=ros2, target=target,
+                target_source=target_source,
                 ready=lambda: print(f"stereotrack cell run: simulated cell on {endpoint} "
                                     f"({'mutual TLS' if security else 'INSECURE'})",
                                     flush=True))
@@ -189,7 +201,9 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
                 "setpoints": {"received": rec.received, "accepted": rec.accepted,
                               "applied": len(rec.applied)},
                 "dropped": rec.dropped, "faults": list(rec.faults),
-                "peers": rec.extra["peers"], "secure": rec.extra["secure"]}
+                "peers": rec.extra["peers"], "secure": rec.extra["secure"],
+                "target": "ros2" if target_source is not None else target,
+                "vision": rec.extra["vision"]}
     from stereotrack.cell.run import run_cell
 
     remote = RemoteOperatorInput(cell.name, cell.operator.dead_man_s)
@@ -211,7 +225,8 @@ def run_remote_cell(cell: Any, endpoint: str, *, simulated: bool = False,
 
         summary = run_cell(cell, duration_s=duration_s, local=local, operator=remote,
                            on_sessions=wire, realtime=realtime, recorder=recorder,
-                           on_recording=record_video, ros2=ros2, target=target)
+                           on_recording=record_video, ros2=ros2,
+                           target_source=target_source)
     finally:
         watch.close()
         session.close()

@@ -55,7 +55,7 @@ class SimulatedCell:
         self.operator = operator
         self.estimate = estimate
         self.sessions: CellSessions = assemble(cell, operator, estimate=estimate, local=True,
-                                               target=target)
+                                               target_source=target)
         self.follower = build_emulated_robot(emulator_config(cell.follower), cell.follower.model)
         self.leader = build_emulated_robot(dataclasses.replace(
             emulator_config(cell.leader), ipoc_start=7_000_000), cell.leader.model)

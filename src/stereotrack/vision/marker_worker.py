@@ -12,7 +12,9 @@ picture is the useful one; ``dropped`` counts the replaced). Results keep their 
 so the estimator places them in the past where they belong
 (:class:`~stereotrack.estimation.FusedTargetEstimator`). OpenCV's detector and numpy release
 the GIL; for a cell whose control loop shares the core, run the worker in a process instead
-(the same two calls over a pipe).
+(the same two calls over a pipe: :class:`~stereotrack.vision.emulated_camera_process.
+EmulatedCameraProcess` does so for the emulated camera, which also draws the pictures there;
+this thread is for frames that are already in this process, e.g. a real camera's).
 
 ``close`` (or leaving the ``with`` block) stops the thread within ``join_timeout_s``.
 """
@@ -45,7 +47,7 @@ class MarkerWorker:
         self._join_timeout_s = join_timeout_s
         self._cond = threading.Condition()
         self._waiting: tuple[VideoFrame, tuple[np.ndarray, np.ndarray]] | None = None
-        self._done: deque[WorldMarkerMeasurement] = deque()
+        self._done: deque[tuple[WorldMarkerMeasurement, float]] = deque()
         self._stop = False
         self.dropped = 0
         self.measured = 0
@@ -66,6 +68,10 @@ class MarkerWorker:
 
     def results(self) -> list[WorldMarkerMeasurement]:
         """The measurements finished since the last call (refusals included), oldest first."""
+        return [w for w, _ in self.timed_results()]
+
+    def timed_results(self) -> list[tuple[WorldMarkerMeasurement, float]]:
+        """:meth:`results` with each one's measuring time [s] (wall, in the thread)."""
         with self._cond:
             out = list(self._done)
             self._done.clear()
@@ -85,9 +91,10 @@ class MarkerWorker:
             t0 = time.perf_counter()
             result = in_world(self._measurer.measure(frame), pose)
             with self._cond:
-                self.busy_s += time.perf_counter() - t0
+                dt = time.perf_counter() - t0
+                self.busy_s += dt
                 self.measured += 1
-                self._done.append(result)
+                self._done.append((result, dt))
 
     def close(self) -> None:
         with self._cond:
