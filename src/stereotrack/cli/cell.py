@@ -135,7 +135,6 @@ def _register_run(cell: argparse._SubParsersAction) -> None:
                    "signalling over the link) from SOURCE: simulated, synthetic, a device, a "
                    "GStreamer pipeline, module:factory (extra 'video'; docs/remote.md)")
     add_realtime_arguments(r, who="the server")
-    add_ros2_arguments(r)
     from stereotrack.cli.cell_keys import add_link_arguments
 
     add_link_arguments(r)
