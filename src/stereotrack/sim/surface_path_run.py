@@ -35,13 +35,18 @@ from stereotrack.errors import InvalidInputError
 from stereotrack.mesh_surface import MeshSurface
 from stereotrack.objectives import JointCentring
 from stereotrack.robot import Robot
+from stereotrack.rsi.pc.safety import SafetyLimits
+from stereotrack.sim.command_limits import commands_beyond_limits
 from stereotrack.sim.follower import run_follower
 from stereotrack.sim.safety_limited import SafetyLimitedController
 from stereotrack.surface_motion import SurfacePathTracking, SurfaceStandOff
+from stereotrack.surfaces import Surface
 from stereotrack.tasks.surface_normal import SurfaceNormalTask
 from stereotrack.tool_path import ToolPath
 
-__all__ = ["SurfacePathRun", "SurfacePathSettings", "run_surface_path"]
+__all__ = ["SurfacePathRun", "SurfacePathSettings", "approach", "path_figures", "reference",
+           "surface_controller",
+           "run_surface_path"]
 
 APPROACH_PERIOD_S = 0.05
 APPROACH_STEPS = 400
@@ -60,6 +65,9 @@ class SurfacePathSettings:
     settle_s: float = 0.5
     centring_gain_per_s: float = 0.05
     cone: SprayCone = field(default_factory=SprayCone)
+    tool_length_m: float = 0.0
+    """How far the tool reaches beyond its frame along its axis (a spray gun's nozzle, a
+    polishing head): the stand-off must be longer, else the tool is driven into the part."""
 
     def __post_init__(self) -> None:
         for name in ("standoff_m", "speed_m_s", "period_s", "gain_per_s",
@@ -69,6 +77,14 @@ class SurfacePathSettings:
                 raise InvalidInputError(name, "a finite value > 0", f"{v}")
         if not (math.isfinite(self.settle_s) and self.settle_s >= 0):
             raise InvalidInputError("settle_s", "a finite time >= 0", f"{self.settle_s}")
+        if not (math.isfinite(self.tool_length_m) and self.tool_length_m >= 0):
+            raise InvalidInputError("tool_length_m", "a finite length >= 0",
+                                    f"{self.tool_length_m}")
+        if self.standoff_m <= self.tool_length_m:
+            raise InvalidInputError(
+                "stand-off", f"longer than the tool ({1e3 * self.tool_length_m:g} mm from its "
+                "frame to its tip), or the tool is driven into the part",
+                f"{1e3 * self.standoff_m:g} mm")
 
 
 @dataclass(frozen=True)
@@ -92,6 +108,9 @@ class SurfacePathRun:
     wall_s: float
     path_length_m: float
     settings: SurfacePathSettings
+    commands_beyond_limits: int = 0
+    """Cycles whose command went beyond a limit of the safety layer
+    (:func:`~stereotrack.sim.command_limits.commands_beyond_limits`)."""
 
     def summary(self) -> dict[str, object]:
         """The figures ``stereotrack surface run --json`` prints."""
@@ -119,12 +138,16 @@ class SurfacePathRun:
             "cycles": int(len(self.cycle_s)),
             "cycles_per_s": float(len(self.cycle_s) / self.wall_s),
             "clamped_cycles": self.clamped_cycles,
+            "commands_beyond_limits": self.commands_beyond_limits,
             "patch_vertices": int(len(self.patch_vertices)),
         }
 
 
-def _controller(robot: Robot, surface: MeshSurface, s: SurfacePathSettings,
-                period_s: float, centring_gain_per_s: float | None = None) -> PointingController:
+def surface_controller(robot: Robot, surface: Surface, s: SurfacePathSettings,
+                       period_s: float, centring_gain_per_s: float | None = None
+                       ) -> PointingController:
+    """Eq 8 with the normal task, the stand-off and the path tracking in its null space (module
+    docstring), at ``period_s``."""
     centring = s.centring_gain_per_s if centring_gain_per_s is None else centring_gain_per_s
     return PointingController(
         robot, SurfaceNormalTask(surface), gain_per_s=s.gain_per_s, period_s=period_s,
@@ -134,10 +157,11 @@ def _controller(robot: Robot, surface: MeshSurface, s: SurfacePathSettings,
     )
 
 
-def approach(robot: Robot, surface: MeshSurface, settings: SurfacePathSettings,
+def approach(robot: Robot, surface: Surface, settings: SurfacePathSettings,
              q0_rad: np.ndarray, p_start_m: np.ndarray) -> np.ndarray:
     """Joints with the tool normal to the surface over the path's start at the stand-off."""
-    ctrl = _controller(robot, surface, settings, APPROACH_PERIOD_S, APPROACH_CENTRING_PER_S)
+    ctrl = surface_controller(robot, surface, settings, APPROACH_PERIOD_S,
+                              APPROACH_CENTRING_PER_S)
     q = robot.check_joints(q0_rad, "q0").copy()
     for _ in range(APPROACH_STEPS):
         q = ctrl.step_unchecked(q, p_start_m, None).q_next_rad
@@ -152,7 +176,7 @@ def approach(robot: Robot, surface: MeshSurface, settings: SurfacePathSettings,
         f"{1e3 * foot_gap:.0f} mm from the path's start")
 
 
-def _errors(robot: Robot, surface: MeshSurface, s: SurfacePathSettings, Q: np.ndarray
+def _errors(robot: Robot, surface: Surface, s: SurfacePathSettings, Q: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per row of joints: normal error (deg), stand-off error (m), foot, tool x, tool axis."""
     K = Q.shape[0]
@@ -168,32 +192,68 @@ def _errors(robot: Robot, surface: MeshSurface, s: SurfacePathSettings, Q: np.nd
     return ang, dist, foot, X, Z
 
 
-def run_surface_path(robot: Robot, surface: MeshSurface, path: ToolPath,
+def run_surface_path(robot: Robot, surface: Surface, path: ToolPath,
                      patch_vertices: np.ndarray, q0_rad: np.ndarray,
-                     settings: SurfacePathSettings | None = None) -> SurfacePathRun:
-    """Approach, then follow the path (module docstring)."""
+                     settings: SurfacePathSettings | None = None, *,
+                     truth: Surface | None = None,
+                     paint: tuple[np.ndarray, np.ndarray] | None = None) -> SurfacePathRun:
+    """Approach, then follow the path (module docstring). ``surface``: what the controller
+    keeps the tool normal to; ``truth``: what the errors are measured against (default the
+    same: another one to compare a mesh with the shape it stands for); ``paint``: the points
+    and unit normals the deposition is taken on (default the mesh's ``patch_vertices``)."""
     s = settings or SurfacePathSettings()
     q_start = approach(robot, surface, s, q0_rad, path.points_world_m[0])
     T, V = s.period_s, s.speed_m_s
     K = int(math.ceil((s.settle_s + path.length_m / V + 0.5) / T))
     t = np.arange(K + 1) * T
+    P = reference(path, s, t)
+    ctrl = SafetyLimitedController(surface_controller(robot, surface, s, T), q_start)
+    started = time.perf_counter()
+    run = run_follower(ctrl, q_start, P[:K])
+    wall = time.perf_counter() - started
+    return path_figures(robot, truth or surface, path, patch_vertices, t, run.q_rad, s,
+                        np.asarray(ctrl.cycle_s), ctrl.clamped_cycles, wall, paint=paint,
+                        limits=ctrl.limits)
+
+
+def reference(path: ToolPath, settings: SurfacePathSettings, t_s: np.ndarray) -> np.ndarray:
+    """The path point the controller is given at t (s since the reference was released): at
+    rest for ``settle_s``, then along the path at V, leading by V/k_path (module docstring)."""
+    V = settings.speed_m_s
+    own = V * (np.asarray(t_s, dtype=float) - settings.settle_s)
+    return path.at(own + V / settings.tracking_gain_per_s)[0]
+
+
+def path_figures(robot: Robot, surface: Surface, path: ToolPath, patch_vertices: np.ndarray,
+                 t_s: np.ndarray, q_rad: np.ndarray, settings: SurfacePathSettings,
+                 cycle_s: np.ndarray, clamped_cycles: dict[str, int], wall_s: float, *,
+                 paint: tuple[np.ndarray, np.ndarray] | None = None,
+                 limits: SafetyLimits | None = None) -> SurfacePathRun:
+    """The run's figures (module docstring) from the joints q (K+1, n) at times t (s since the
+    reference was released, evenly spaced): simulated, or an emulated robot's own axes.
+    ``limits``: the safety layer's, to count the commands beyond them (0 without)."""
+    s = settings
+    V = s.speed_m_s
+    t = np.asarray(t_s, dtype=float)
     own = V * (t - s.settle_s)
-    P, _ = path.at(own + V / s.tracking_gain_per_s)
     on_path = (own >= 0) & (own <= path.length_m)
     _, spray = path.at(own)
     spray = spray & on_path
     over = path.over_patch(own) & on_path
-    ctrl = SafetyLimitedController(_controller(robot, surface, s, T), q_start)
-    started = time.perf_counter()
-    run = run_follower(ctrl, q_start, P[:K])
-    wall = time.perf_counter() - started
-    ang, dist, foot, X, Z = _errors(robot, surface, s, run.q_rad)
-    lag = max(int(round(0.02 / T)), 1)
-    speed = np.full(K + 1, np.nan)
-    speed[lag:-lag] = np.linalg.norm(foot[2 * lag:] - foot[:-2 * lag], axis=1) / (2 * lag * T)
-    Vp = surface.vertices_m[patch_vertices]
-    Np = surface.vertex_normals[patch_vertices]
-    thickness = deposit(Vp, Np, X, Z, spray, T, s.cone)
-    return SurfacePathRun(t, run.q_rad, on_path, spray, over, ang, dist, speed, thickness,
-                          np.asarray(patch_vertices), np.asarray(ctrl.cycle_s),
-                          ctrl.clamped_cycles, wall, path.length_m, s)
+    ang, dist, foot, X, Z = _errors(robot, surface, s, q_rad)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else s.period_s
+    lag = max(int(round(0.02 / dt)), 1)
+    speed = np.full(len(t), np.nan)
+    if len(t) > 2 * lag:
+        speed[lag:-lag] = (np.linalg.norm(foot[2 * lag:] - foot[:-2 * lag], axis=1)
+                           / (t[2 * lag:] - t[:-2 * lag]))
+    if paint is None:
+        if not isinstance(surface, MeshSurface):
+            raise InvalidInputError("paint", "the patch's points and normals (the surface is "
+                                    "not a mesh)", "none")
+        paint = (surface.vertices_m[patch_vertices], surface.vertex_normals[patch_vertices])
+    thickness = deposit(paint[0], paint[1], X, Z, spray, dt, s.cone)
+    beyond = 0 if limits is None else commands_beyond_limits(q_rad, limits, q_rad[0])
+    return SurfacePathRun(t, q_rad, on_path, spray, over, ang, dist, speed, thickness,
+                          np.asarray(patch_vertices), np.asarray(cycle_s), dict(clamped_cycles),
+                          wall_s, path.length_m, s, beyond)
