@@ -4,10 +4,20 @@ The part is a mesh (``--mesh``, STL/OBJ/PLY, in metres or ``--mesh-units mm``; w
 shipped sample, ``--sample panel`` by default) placed in the cell by ``--pose X Y Z R P Y``
 (metres, degrees, R = Rz(Y) Ry(P) Rx(R)). The passes are laid over ``--patch-mm`` in the chart
 (the sample's, or for a mesh of one's own the plane through ``--chart-centre-mm`` in the part
-frame seen along the part's -z, passes along its x), or read from ``--path-csv``. Only
-``--simulate`` is built: the follower is simulated at the RSI cycle, every command through the
-safety layer. Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.
-summary` (``--json``: one object).
+frame seen along the part's -z, passes along its x), or read from ``--path-csv``. Modes:
+
+* ``--simulate``: the KR 16-2 simulated at the RSI cycle, every command through the safety
+  layer (:mod:`stereotrack.sim.surface_path_run`);
+* ``CELL --emulated`` (the dry run): the cell file's follower over RSI against its emulated
+  controller, from its start position, the part placed in the cell's world frame
+  (:mod:`stereotrack.cell.surface_run`); ``--in-process`` on simulated time;
+* ``CELL`` alone, the real follower: refused. The path would move the robot with nobody at its
+  controls; like ``cell run``'s scripted leader, a script moves emulated robots only.
+
+Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
+(``--json``: one object; over RSI also :meth:`~stereotrack.cell.surface_run.SurfaceCellRun.
+summary`'s). Exit status 1 when a run over RSI failed, the robot faulted or a command went
+beyond a limit; 2 on bad input.
 """
 
 from __future__ import annotations
@@ -18,6 +28,8 @@ import math
 import sys
 from pathlib import Path
 
+from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
+
 __all__ = ["register"]
 
 
@@ -26,10 +38,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Spray painting and polishing on a part from a mesh "
                        "(paper, eq 25).")
     ssub = p.add_subparsers(dest="surface_command", metavar="SUBCOMMAND", required=True)
-    r = ssub.add_parser("run", help="raster passes over a patch of the part, simulated",
+    r = ssub.add_parser("run", help="raster passes over a patch of the part: simulated, or "
+                        "over RSI against the cell's emulated follower",
                         description="Follow raster passes (or a CSV path) over a part, the "
                         "tool normal to it at the stand-off; print the normal, stand-off and "
-                        "speed errors, the paint's uniformity and the cycle time.")
+                        "speed errors, the paint's uniformity and the cycle time. --simulate: "
+                        "the KR 16-2 simulated; CELL --emulated: the cell file's follower over "
+                        "RSI against its emulated controller (the dry run: its safety layer, "
+                        "the commands beyond a limit, the mesh query against the RSI cycle). "
+                        "The real follower is refused: the path would move it with no operator "
+                        "at its controls.")
+    r.add_argument("cell", nargs="?", type=Path, default=None, metavar="CELL",
+                   help="the cell file whose follower holds the tool (with --emulated; default "
+                   "the shipped example, paper_lab.toml)")
     part = r.add_mutually_exclusive_group()
     part.add_argument("--mesh", type=Path, default=None, metavar="PART",
                       help="the part's mesh (STL, OBJ, PLY)")
@@ -57,10 +78,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--spray-beta", type=float, default=2.0,
                    help="footprint profile (1 flat, 2 parabolic; default 2)")
     r.add_argument("--period-ms", type=float, default=4.0, help="control period (default 4)")
+    r.add_argument("--tool-length-mm", type=float, default=0.0,
+                   help="from the tool frame to the tool's tip along its axis: the stand-off "
+                   "must be longer (default 0: the frame at the tip)")
     r.add_argument("--q0-deg", type=float, nargs="+", default=None,
-                   help="joints to approach from (default: above the part)")
-    r.add_argument("--simulate", action="store_true", help="simulate (the only mode built)")
+                   help="joints to approach from (--simulate; default: above the part)")
+    mode = r.add_mutually_exclusive_group()
+    mode.add_argument("--simulate", action="store_true", help="simulate the KR 16-2")
+    mode.add_argument("--emulated", action="store_true",
+                      help="over RSI against the cell file's follower, emulated (the dry run)")
+    r.add_argument("--in-process", action="store_true",
+                   help="with --emulated: on simulated time in one process (no sockets)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
 
 
@@ -70,6 +100,27 @@ def _positive(name: str, value: float) -> float:
     if not (math.isfinite(value) and value > 0):
         raise InvalidInputError(name, "a finite value > 0", f"{value}")
     return value
+
+
+def _check_mode(args: argparse.Namespace) -> None:
+    """The mode, refused before any file is read (module docstring)."""
+    from stereotrack.errors import InvalidInputError
+
+    if args.simulate:
+        if args.cell is not None or args.in_process:
+            raise InvalidInputError("--simulate", "no CELL and no --in-process (the simulated "
+                                    "KR 16-2; a cell's follower: CELL --emulated)",
+                                    f"{args.cell or '--in-process'}")
+        return
+    if not args.emulated:
+        raise InvalidInputError(
+            "mode", "--simulate, or CELL --emulated (the dry run against the cell's emulated "
+            "follower); the real follower is refused: the path would move it with no operator "
+            "holding an enabling input",
+            f"CELL {args.cell} alone" if args.cell is not None else "neither")
+    if args.q0_deg is not None:
+        raise InvalidInputError("--q0-deg", "none with --emulated (the robot starts at the "
+                                "cell file's follower start_deg)", f"{args.q0_deg}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -84,12 +135,18 @@ def run(args: argparse.Namespace) -> int:
     from stereotrack.sim.surface_path_run import SurfacePathSettings, run_surface_path
     from stereotrack.tool_path import Chart, patch_vertices, path_from_csv, raster_path
 
-    if not args.simulate:
-        raise InvalidInputError("mode", "--simulate (a cell over RSI is not built yet)",
-                                "no --simulate")
+    _check_mode(args)
+    realtime = realtime_settings(args)
     standoff = _positive("--standoff-mm", args.standoff_mm) / 1e3
     spacing = _positive("--spacing-mm", args.spacing_mm) / 1e3
     speed = _positive("--speed-mm-s", args.speed_mm_s) / 1e3
+    tool = args.tool_length_mm
+    if not (math.isfinite(tool) and tool >= 0):
+        raise InvalidInputError("--tool-length-mm", "a finite length >= 0", f"{tool}")
+    if standoff * 1e3 <= tool:
+        raise InvalidInputError("--standoff-mm", f"longer than the tool (--tool-length-mm "
+                                f"{tool:g}): the tool would be driven into the part",
+                                f"{args.standoff_mm:g}")
     sample = SAMPLES[args.sample or "panel"] if args.mesh is None else None
     pose = args.pose if args.pose is not None else (
         (*sample.pose_xyz_m, *sample.pose_rpy_deg) if sample else (1.05, 0, 0.65, 0, 0, 0))
@@ -115,22 +172,54 @@ def run(args: argparse.Namespace) -> int:
         path = path_from_csv(surface, args.path_csv)
     else:
         path = raster_path(surface, chart, L, W, spacing, args.margin_mm / 1e3)
-    robot = load_robot("kr16_2")
-    q0 = args.q0_deg if args.q0_deg is not None else (
-        sample.q0_deg if sample else SAMPLES["panel"].q0_deg)
     settings = SurfacePathSettings(
         standoff_m=standoff, speed_m_s=speed, period_s=_positive("--period-ms",
                                                                  args.period_ms) / 1e3,
-        cone=SprayCone(args.spray_half_angle_deg, args.spray_beta))
-    result = run_surface_path(robot, surface, path, patch_vertices(surface, chart, L, W),
+        cone=SprayCone(args.spray_half_angle_deg, args.spray_beta), tool_length_m=tool / 1e3)
+    patch = patch_vertices(surface, chart, L, W)
+    head = {"mesh": str(mesh_file.name), "pose": list(pose)}
+    if args.emulated:
+        return _over_rsi(args, surface, path, patch, settings, head, realtime)
+    robot = load_robot("kr16_2")
+    q0 = args.q0_deg if args.q0_deg is not None else (
+        sample.q0_deg if sample else SAMPLES["panel"].q0_deg)
+    result = run_surface_path(robot, surface, path, patch,
                               np.radians(np.asarray(q0, dtype=float)), settings)
-    summary = {"mesh": str(mesh_file.name), "pose": list(pose), **result.summary()}
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        for key, value in summary.items():
-            print(f"{key:22s} {json.dumps(value)}")
+    _print({**head, **result.summary()}, args.json)
     for kind, cycles in result.clamped_cycles.items():
         print(f"stereotrack surface run: the safety layer clipped {kind} in {cycles} cycles",
               file=sys.stderr)
     return 0
+
+
+def _print(summary: dict, as_json: bool) -> None:
+    from stereotrack.json_figures import dumps
+
+    if as_json:
+        print(dumps(summary, indent=None))
+    else:
+        for key, value in summary.items():
+            print(f"{key:26s} {json.dumps(value)}")
+
+
+def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: dict,  # noqa: ANN001
+              realtime) -> int:  # noqa: ANN001
+    """The dry run against the cell's emulated follower; exit status 1 on a failure, a fault or
+    a command beyond a limit."""
+    from stereotrack.cell import load_cell_file
+    from stereotrack.cell.surface_run import run_surface_cell
+    from stereotrack.cli.log_lines import flush_repeated_warnings
+
+    cell = load_cell_file(args.cell)
+    result = run_surface_cell(cell, surface, path, patch, settings, in_process=args.in_process,
+                              realtime=realtime)
+    flush_repeated_warnings()
+    summary = {**head, "cell": cell.source, **result.summary()}
+    _print(summary, args.json)
+    problems = [p for p in (result.failure,) if p]
+    if result.run.commands_beyond_limits:
+        problems.append(f"{result.run.commands_beyond_limits} commands beyond the safety "
+                        "layer's limits")
+    for p in problems:
+        print(f"stereotrack surface run: {p}", file=sys.stderr)
+    return 1 if problems else 0

@@ -10,8 +10,11 @@ when, for some joint i, with the step s_k = q_k - q_(k-1):
     q_k - q_0 outside the correction window +- tol    (AXISCORR, less its margin)
 
 ``tol`` is the rounding the commands went through on their way (a robot applying the
-correction to 0.01 deg: 0.005 deg; 0 for the simulator's own numbers). The safety layer never
-gives such a command; the count is the check that it did not, on what reached the robot.
+correction to 0.01 deg: 0.005 deg; 0 for the simulator's own numbers). ``held`` marks the
+cycles in which the robot held on its own (a late answer: it kept its last command, or stood
+still): the step changes into and out of such a hold are the robot's, not a command's (its
+servo absorbs them), and are not counted. The safety layer never gives such a command; the
+count is the check that it did not, on what reached the robot.
 """
 
 from __future__ import annotations
@@ -31,8 +34,10 @@ def rounding_tolerance_rad(apply_decimals: int | None) -> float:
 
 
 def commands_beyond_limits(q_command_rad: np.ndarray, limits: SafetyLimits,
-                           q_start_rad: np.ndarray, tol_rad: float = 0.0) -> int:
-    """How many cycles went beyond a limit (module docstring)."""
+                           q_start_rad: np.ndarray, tol_rad: float = 0.0,
+                           held: np.ndarray | None = None) -> int:
+    """How many cycles went beyond a limit (module docstring); ``held`` (bool per row of
+    ``q_command_rad``): the robot's own holds."""
     Q = np.asarray(q_command_rad, dtype=float)
     if Q.ndim != 2 or len(Q) < 2:
         return 0
@@ -41,6 +46,11 @@ def commands_beyond_limits(q_command_rad: np.ndarray, limits: SafetyLimits,
     beyond = np.any(np.abs(step) > limits.step_max_rad + 2 * tol_rad + eps, axis=1)
     change = np.any(np.abs(np.diff(step, axis=0)) > limits.step_change_max_rad
                     + 4 * tol_rad + eps, axis=1)
+    if held is not None:  # row k of change: the step into row k + 2 against the one into k + 1
+        h = np.asarray(held, dtype=bool)
+        own = h[1:-1] | h[2:]
+        own[1:] |= h[1:-2]
+        change &= ~own
     beyond[1:] |= change
     q = Q[1:]
     c = q - np.asarray(q_start_rad, dtype=float)
