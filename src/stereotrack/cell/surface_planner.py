@@ -114,6 +114,7 @@ class SurfacePathPlanner:
     def _plan(self, q: np.ndarray, t_s: float) -> list[float] | None:
         if self.phase == "done":
             return None
+        t_first = t_s if self.t_first_s is None else self.t_first_s
         p_start = self.path.points_world_m[0]
         if self.phase == "approach":
             if self._near_start(q, p_start):
@@ -121,18 +122,18 @@ class SurfacePathPlanner:
                 if t_s - self._t_near >= APPROACH_HOLD_S:
                     self.phase, self.t_release_s = "path", t_s
                     log.info("surface path: at the path's start after %.2f s: following it",
-                             t_s - (self.t_first_s or t_s))
+                             t_s - t_first)
             else:
                 self._t_near = None
             if self.phase == "approach":
-                if t_s - (self.t_first_s or t_s) > self.approach_limit_s:
+                if t_s - t_first > self.approach_limit_s:
                     self.failure = (f"the tool did not reach the path's start within "
                                     f"{self.approach_limit_s:g} s of approach")
                     log.error("surface path: %s: holding", self.failure)
                     self.phase = "done"
                     return None
                 return self._step(self._approach, q, p_start)
-        t = t_s - (self.t_release_s or t_s)
+        t = t_s - (t_s if self.t_release_s is None else self.t_release_s)
         if t > self._end_s:
             self.phase = "done"
             log.info("surface path: at the path's end: braking to rest")

@@ -118,11 +118,17 @@ class SurfacePathRun:
         passes = on & self.over_patch
         V = self.settings.speed_m_s
         speed_pct = 100.0 * (self.foot_speed_m_s[passes] - V) / V
-        cov = uniformity(self.thickness)
-        us = 1e6 * self.cycle_s
+        try:
+            cov = uniformity(self.thickness)
+            coverage = {"min": cov.min, "max": cov.max, "std": cov.std}
+        except InvalidInputError:  # no paint on the patch: a run that ended before it
+            coverage = {"min": math.nan, "max": math.nan, "std": math.nan}
+        us = 1e6 * self.cycle_s if self.cycle_s.size else np.array([math.nan])
 
         def max_rms(a: np.ndarray) -> dict[str, float]:
             a = np.abs(a[np.isfinite(a)])
+            if a.size == 0:  # a run that ended before the path (over RSI: its failure says why)
+                return {"max": math.nan, "rms": math.nan}
             return {"max": float(a.max()), "rms": float(np.sqrt(np.mean(a * a)))}
 
         return {
@@ -131,7 +137,7 @@ class SurfacePathRun:
             "speed_error_pct": max_rms(speed_pct),
             "over_patch": {"normal_error_deg": max_rms(self.normal_error_deg[passes]),
                            "standoff_error_mm": max_rms(1e3 * self.standoff_error_m[passes])},
-            "coverage": {"min": cov.min, "max": cov.max, "std": cov.std},
+            "coverage": coverage,
             "cycle_us": {"median": float(np.median(us)), "p99": float(np.percentile(us, 99))},
             "path_length_m": self.path_length_m,
             "duration_s": float(self.t_s[-1]),

@@ -1,0 +1,124 @@
+"""``stereotrack surface run CELL --emulated``: the pipe elbow over RSI against the cell's
+emulated KR C4, in one process and over loopback (short runs that end on the planner's cycles,
+never on wall time): the figures of the simulated run, no command beyond a limit, no fault, the
+mesh query against the RSI cycle; bad input refused before any socket; the real follower
+refused."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import stereotrack as st
+from stereotrack.cell import load_cell_file
+from stereotrack.cell.surface_planner import SurfacePathPlanner
+from stereotrack.cell.surface_run import check_reachable, run_surface_cell
+from stereotrack.cli.main import main
+from stereotrack.mesh_samples import SAMPLES, load_sample
+from stereotrack.rsi.pc.factory import T_from_xyz_rpy
+from stereotrack.sim.surface_path_run import SurfacePathSettings
+from stereotrack.tool_path import Chart, patch_vertices, raster_path
+
+SMALL = ["surface", "run", "--sample", "elbow", "--patch-mm", "100", "60", "--spacing-mm",
+         "50", "--json"]
+SIM_KEYS = {"normal_error_deg", "standoff_error_mm", "speed_error_pct", "coverage", "cycle_us",
+            "path_length_m", "duration_s", "commands_beyond_limits"}
+RSI_KEYS = {"mesh_query_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle", "reply_latency_us",
+            "safety_clamps", "robot", "approach_s", "failure"}
+
+
+def _elbow(pose=None):  # noqa: ANN001, ANN202
+    sample = SAMPLES["elbow"]
+    T = T_from_xyz_rpy(*(pose or (sample.pose_xyz_m, sample.pose_rpy_deg)))
+    surface = load_sample("elbow", T)
+    chart = Chart.in_part(surface, sample.chart_centre_part_m, sample.chart_view_part,
+                          sample.chart_u_part)
+    path = raster_path(surface, chart, 0.1, 0.06, 0.05, 0.03)
+    return surface, path, patch_vertices(surface, chart, 0.1, 0.06)
+
+
+def _check(out: dict, figures_within: float = 1.0) -> None:
+    """The figures the run must show; ``figures_within``: the error bounds' multiple (a loaded
+    machine's late answers and the emulator's own overruns, over loopback)."""
+    assert SIM_KEYS | RSI_KEYS <= set(out)
+    for key in ("normal_error_deg", "standoff_error_mm", "speed_error_pct"):
+        assert set(out[key]) == {"max", "rms"}
+    assert out["commands_beyond_limits"] == 0
+    assert out["failure"] is None
+    assert out["robot"]["fault"] is None and out["robot"]["stop"] == "stop_requested"
+    assert out["robot"]["max_speed_ratio"] <= 0.5 * 1.05  # the cell's speed_fraction, rounding
+    assert out["over_patch"]["normal_error_deg"]["max"] < 3.0 * figures_within
+    assert out["over_patch"]["standoff_error_mm"]["max"] < 3.0 * figures_within
+    assert 0.5 / figures_within < out["coverage"]["min"] <= 1.0
+    assert 1.0 <= out["coverage"]["max"] < 1.5 * figures_within
+    assert out["path_length_m"] == pytest.approx(0.64, abs=0.1)
+    assert 0 < out["mesh_query_us"]["median"] < out["cycle_us"]["median"]
+    assert out["rsi_cycle_us"] == 4000.0
+
+
+def test_the_elbow_in_process_agrees_with_the_simulated_run(capsys) -> None:
+    assert main([*SMALL, "--emulated", "--in-process"]) == 0
+    rsi = json.loads(capsys.readouterr().out)
+    _check(rsi)
+    assert rsi["robot"]["late"] == 0 and rsi["over"] == "in-process"
+    assert main([*SMALL, "--simulate"]) == 0
+    sim = json.loads(capsys.readouterr().out)
+    # the same controller, another start, a servo lag and 0.01 deg on the wire: close figures
+    for key in ("normal_error_deg", "standoff_error_mm"):
+        assert rsi["over_patch"][key]["rms"] == pytest.approx(sim["over_patch"][key]["rms"],
+                                                              abs=0.5)
+    assert rsi["coverage"]["std"] == pytest.approx(sim["coverage"]["std"], abs=0.05)
+
+
+def test_the_elbow_over_loopback_ends_on_its_cycles() -> None:
+    surface, path, patch = _elbow()
+    run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings())
+    out = run.summary()
+    _check(out, figures_within=3.0)
+    assert out["over"] == "loopback"
+    assert out["robot"]["cycles"] > (out["approach_s"] + out["duration_s"]) / 0.004 - 50
+    assert np.isfinite(out["reply_latency_us"]["p50"])
+
+
+def test_the_planner_holds_after_the_path_and_on_an_approach_that_never_ends() -> None:
+    cell = load_cell_file(None)
+    surface, path, _ = _elbow()
+    s = SurfacePathSettings()
+    q_start = check_reachable(cell, surface, path, s)
+    planner = SurfacePathPlanner(cell.follower_robot(), surface, path, s, approach_limit_s=1.0)
+    assert planner.plan(q_start, 0.0) is not None and planner.phase == "approach"
+    planner.plan(q_start, 0.25)
+    assert planner.phase == "path" and planner.t_release_s == 0.25
+    assert planner.plan(q_start, 100.0) is None and planner.done and planner.failure is None
+    far = np.radians(cell.follower.start_deg)
+    stuck = SurfacePathPlanner(cell.follower_robot(), surface, path, s, approach_limit_s=1.0)
+    assert stuck.plan(far, 0.0) is not None
+    assert stuck.plan(far, 1.5) is None and stuck.done and "did not reach" in stuck.failure
+    assert len(stuck.cycle_s) == len(stuck.query_s) == 2
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--pose", "6", "0", "0.65", "0", "0", "0"], "reach"),
+    (["--pose", "-0.6", "0.3", "0.5", "0", "0", "-45"], "correction window"),
+    (["--standoff-mm", "120", "--tool-length-mm", "150"], "longer than the tool"),
+    (["--q0-deg", "0", "-80", "100", "0", "70", "0"], "start_deg"),
+])
+def test_bad_input_over_rsi_says_one_line(capsys, extra: list[str], message: str) -> None:
+    assert main([*SMALL, "--emulated", "--in-process", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and message in err[-1] and err[-1].startswith("stereotrack surface run: error")
+
+
+def test_the_real_follower_and_mixed_modes_are_refused(capsys) -> None:
+    assert main([*SMALL, "cell.toml"]) == 2  # refused before the file is read
+    err = capsys.readouterr().err
+    assert "no operator" in err and "--emulated" in err
+    assert main([*SMALL, "--simulate", "--in-process"]) == 2
+    assert "--simulate" in capsys.readouterr().err
+
+
+def test_a_stand_off_under_the_tool_is_refused_by_the_settings() -> None:
+    with pytest.raises(st.InvalidInputError, match="longer than the tool"):
+        SurfacePathSettings(standoff_m=0.1, tool_length_m=0.15)
