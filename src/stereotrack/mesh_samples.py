@@ -6,6 +6,10 @@
   R_b = 0.45 m (long radius, 1.5 D), the bend in the part's x-y plane about its origin from
   the +x axis to the +y axis; open ends; normals outward; 49 x 48 vertices.
 
+* Sphere (:func:`sphere_mesh`, not shipped): an icosphere, the icosahedron's faces split in
+  four ``subdivisions`` times, every vertex on the sphere (for a mesh against the analytic
+  sphere of :mod:`stereotrack.surfaces`).
+
 Each sample comes with a pose in the cell of the KR 16-2 (metres, degrees, R = Rz Ry Rx) and
 the chart its default patch is painted in (:class:`~stereotrack.tool_path.Chart`), both from
 above: the panel's middle, and the elbow lying flat along its crown (the pipe's top, convex
@@ -27,7 +31,7 @@ from stereotrack.errors import InvalidInputError, UnknownNameError
 from stereotrack.mesh_surface import MeshSurface
 
 __all__ = ["SAMPLES", "Sample", "elbow_mesh", "load_sample", "panel_mesh", "read_sample_ply",
-           "sample_path", "write_samples"]
+           "sample_path", "sphere_mesh", "write_samples"]
 
 MESH_DIR = Path(__file__).resolve().parent / "meshes"
 
@@ -92,6 +96,44 @@ def elbow_mesh(pipe_radius_m: float = 0.15, bend_radius_m: float = 0.45, n_bend:
     V = np.column_stack([(rho * np.cos(phi)).ravel(), (rho * np.sin(phi)).ravel(),
                          (pipe_radius_m * np.sin(theta)).ravel()])
     return V, _grid_faces(n_bend, n_around, True)  # d/dphi x d/dtheta: outward
+
+
+def sphere_mesh(radius_m: float = 0.35, subdivisions: int = 4
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of an icosphere about the origin, normals outward: 10 4^k + 2
+    vertices, 20 4^k faces (k = 4: 2562 and 5120, edges of about 0.063 radius)."""
+    if not (math.isfinite(radius_m) and radius_m > 0):
+        raise InvalidInputError("sphere radius", "a finite radius > 0", f"{radius_m}")
+    if not (isinstance(subdivisions, int) and 0 <= subdivisions <= 7):
+        raise InvalidInputError("subdivisions", "an integer 0..7", repr(subdivisions))
+    g = (1.0 + math.sqrt(5.0)) / 2.0
+    V = [(-1, g, 0), (1, g, 0), (-1, -g, 0), (1, -g, 0), (0, -1, g), (0, 1, g), (0, -1, -g),
+         (0, 1, -g), (g, 0, -1), (g, 0, 1), (-g, 0, -1), (-g, 0, 1)]
+    F = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+         (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+         (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in V]
+    faces = F
+    for _ in range(subdivisions):
+        middle: dict[tuple[int, int], int] = {}
+        faces = [f for a, b, c in faces for f in _split(a, b, c, verts, middle)]
+    return radius_m * np.array(verts), np.array(faces, dtype=np.int64)
+
+
+def _split(a: int, b: int, c: int, verts: list[np.ndarray], middle: dict[tuple[int, int], int]
+           ) -> tuple[tuple[int, int, int], ...]:
+    """Triangle abc in four, the edges' midpoints pushed onto the unit sphere (added to
+    ``verts`` once per edge, ``middle`` keeps their indices)."""
+    def mid(i: int, j: int) -> int:
+        key = (min(i, j), max(i, j))
+        if key not in middle:
+            m = verts[i] + verts[j]
+            verts.append(m / np.linalg.norm(m))
+            middle[key] = len(verts) - 1
+        return middle[key]
+
+    ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+    return (a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)
 
 
 def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
