@@ -25,7 +25,7 @@ SMALL = ["surface", "run", "--sample", "elbow", "--patch-mm", "100", "60", "--sp
          "50", "--json"]
 SIM_KEYS = {"normal_error_deg", "standoff_error_mm", "speed_error_pct", "coverage", "cycle_us",
             "path_length_m", "duration_s", "commands_beyond_limits"}
-RSI_KEYS = {"mesh_query_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle", "reply_latency_us",
+RSI_KEYS = {"mesh_query_us", "pointing_cycle_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle", "reply_latency_us",
             "safety_clamps", "robot", "approach_s", "failure"}
 
 

@@ -20,7 +20,10 @@ commands beyond the safety layer's limits (what the robot applied, against them,
 rounding: :mod:`stereotrack.sim.command_limits`), the safety layer's clamps, the robot's own
 report (cycles, late answers, fault, largest step against its speed limit), the server's reply
 latency, and the planner's cycle (controller with the mesh query) and the mesh query alone,
-against the RSI cycle.
+against the RSI cycle and against the pointing cycle: the stereographic controller of ``cell
+run``'s follower in the same (numpy) implementation, timed at the run's joints (its compiled
+form, :class:`~stereotrack.fast.FastPointingController`, which ``cell run`` serves, takes a
+few microseconds).
 """
 
 from __future__ import annotations
@@ -70,6 +73,8 @@ class SurfaceCellRun:
     """The planner's cycle over the path: controller with the mesh query (median, p99)."""
     mesh_query_us: dict[str, float]
     """The mesh query alone, over the path (median, p99)."""
+    pointing_cycle_us: dict[str, float]
+    """The stereographic pointing cycle at the same joints (median, p99; module docstring)."""
     approach_s: float
     period_s: float
     over: str
@@ -82,6 +87,7 @@ class SurfaceCellRun:
         r = self.robot
         out.update({
             "cycle_us": self.cycle_us, "mesh_query_us": self.mesh_query_us,
+            "pointing_cycle_us": self.pointing_cycle_us,
             "rsi_cycle_us": 1e6 * self.period_s,
             "cycle_share_of_rsi_cycle": self.cycle_us["p99"] / (1e6 * self.period_s),
             "reply_latency_us": self.reply_us, "safety_clamps": self.clamps,
@@ -231,5 +237,25 @@ def _figures(cell: CellFile, robot: Any, surface: Surface, path: ToolPath,
     first = planner.t_first_s if planner.t_first_s is not None else t_release
     return SurfaceCellRun(run, dataclasses.replace(report, trace=()), clamps, reply,
                           _percentiles_us(cycle), _percentiles_us(query),
+                          _pointing_cycle_us(robot, q_act[keep], path.points_world_m[0],
+                                             s.period_s),
                           float(t_release - first), s.period_s, over, failure)
+
+
+def _pointing_cycle_us(robot: Any, Q: np.ndarray, p_m: np.ndarray, period_s: float,
+                       samples: int = 300) -> dict[str, float]:
+    """The stereographic controller's cycle (numpy) at up to ``samples`` of the joints Q."""
+    import time
+
+    from stereotrack.controller import PointingController
+    from stereotrack.tasks import make_task
+
+    ctrl = PointingController(robot, make_task("stereographic"), gain_per_s=2.0,
+                              period_s=period_s)
+    spent = []
+    for q in Q[:: max(1, len(Q) // samples)]:
+        started = time.perf_counter()
+        ctrl.step_unchecked(q, p_m, None)
+        spent.append(time.perf_counter() - started)
+    return _percentiles_us(np.asarray(spent))
 
