@@ -218,6 +218,11 @@ def _figures(cell: CellFile, robot: Any, surface: Surface, path: ToolPath,
     held[late[late < len(Q)]] = True  # a late cycle k: its hold is the command of row k + 2
     beyond = commands_beyond_limits(Q, limits, q_start, tol_rad, held)
     failure = planner.failure or report.fault
+    if failure is None and report.stop_reason not in (None, "stop_requested"):
+        failure = (f"the robot's RSI stopped ({report.stop_reason}, {report.late} late answers) "
+                   f"at {t_robot[-1]:.1f} s, before the path's end")
+    if failure is None and not planner.done:
+        failure = "the run ended before the path's end"
     t_release = planner.t_release_s
     if t_release is None:
         failure = failure or "the reference was never released (the approach did not finish)"
