@@ -25,8 +25,9 @@ SMALL = ["surface", "run", "--sample", "elbow", "--patch-mm", "100", "60", "--sp
          "50", "--json"]
 SIM_KEYS = {"normal_error_deg", "standoff_error_mm", "speed_error_pct", "coverage", "cycle_us",
             "path_length_m", "duration_s", "commands_beyond_limits"}
-RSI_KEYS = {"mesh_query_us", "pointing_cycle_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle", "reply_latency_us",
-            "safety_clamps", "robot", "approach_s", "failure"}
+RSI_KEYS = {"mesh_query_us", "pointing_cycle_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle",
+            "reply_latency_us", "safety_clamps", "robot", "approach_s", "dead_man_stops",
+            "failure"}
 
 
 def _elbow(pose=None):  # noqa: ANN001, ANN202
@@ -117,8 +118,63 @@ def test_the_real_follower_and_mixed_modes_are_refused(capsys) -> None:
     assert "no operator" in err and "--emulated" in err
     assert main([*SMALL, "--simulate", "--in-process"]) == 2
     assert "--simulate" in capsys.readouterr().err
+    assert main([*SMALL, "cell.toml", "--input", "gamepad"]) == 2
+    assert "not built" in capsys.readouterr().err
+    assert main([*SMALL, "--emulated", "--in-process", "--input", "keyboard"]) == 2
+    assert "wall clock" in capsys.readouterr().err
 
 
 def test_a_stand_off_under_the_tool_is_refused_by_the_settings() -> None:
     with pytest.raises(st.InvalidInputError, match="longer than the tool"):
         SurfacePathSettings(standoff_m=0.1, tool_length_m=0.15)
+
+
+class _Hand:
+    """A person's enabling input (OperatorInput): held, but released over ``released_s`` and
+    gone (InputLostError) from ``lost_at_s``, on the planner's clock."""
+
+    def __init__(self, released_s: tuple[float, float] = (0.0, 0.0),
+                 lost_at_s: float = float("inf")) -> None:
+        self.released_s = released_s
+        self.lost_at_s = lost_at_s
+        self.seq = 0
+
+    def sample(self, t_s: float):  # noqa: ANN201
+        from stereotrack.cell.operator_input import InputLostError, OperatorSample
+
+        if t_s >= self.lost_at_s:
+            raise InputLostError("the gamepad was unplugged")
+        self.seq += 1
+        held = not (self.released_s[0] <= t_s < self.released_s[1])
+        return OperatorSample(np.zeros(3), held, t_s, self.seq)
+
+    def close(self) -> None:
+        return None
+
+
+def test_the_robot_moves_only_while_the_enabling_input_is_held() -> None:
+    surface, path, patch = _elbow()
+    cell = load_cell_file(None)
+    run = run_surface_cell(cell, surface, path, patch, SurfacePathSettings(), in_process=True,
+                           operator=_Hand(released_s=(3.0, 3.8)))
+    out = run.summary()
+    assert [s["reason"] for s in out["dead_man_stops"]] == ["released"]
+    assert out["failure"] is None and out["commands_beyond_limits"] == 0
+    assert out["robot"]["fault"] is None
+    # braked to rest within its acceleration bound, then on from where the reference stopped
+    q = run.run.q_rad
+    t = run.run.t_s
+    still = (t > 3.5 - run.approach_s) & (t < 3.75 - run.approach_s)
+    assert np.abs(np.diff(q[still], axis=0)).max() < 1e-6
+    assert out["path_length_m"] == pytest.approx(0.64, abs=0.1)
+    assert out["over_patch"]["normal_error_deg"]["max"] < 3.0
+
+
+def test_a_lost_input_stops_the_robot_and_fails_the_run() -> None:
+    surface, path, patch = _elbow()
+    run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings(),
+                           in_process=True, operator=_Hand(lost_at_s=3.5))
+    out = run.summary()
+    assert "unplugged" in out["failure"]
+    assert [s["reason"] for s in out["dead_man_stops"]] == ["input lost"]
+    assert out["robot"]["stop"] == "stop_requested" and out["commands_beyond_limits"] == 0

@@ -14,6 +14,14 @@ and the path tracking in its null space), and the step is q_dot T. In phases:
 * ``done``: from ``TAIL_S`` after the path's end (or an approach not done within
   ``approach_limit_s``: ``failure`` says so): hold, and the session brakes to rest.
 
+With an ``operator`` (:class:`~stereotrack.cell.operator_input.OperatorInput`: a person's
+gamepad or keyboard) the robot moves only while the enabling input is held and its newest
+sample is at most ``dead_man_s`` old: otherwise the planner holds (the session's safety layer
+brakes the robot to rest within its acceleration bound, the spray is off) and its clock stops,
+so that the approach's limit and the path's reference resume where they were when the input
+comes back. Each stop is kept in ``stops`` (when, why: "no input", "released", "stale",
+"input lost"); an input device that fails ends the run (``failure``).
+
 A failing step (the task undefined) holds for that cycle (logged, counted). Each call's wall
 time (controller and mesh query) goes into ``cycle_s``, the mesh query's part (the surface's
 ``normal``, the first call of a cycle; the task's others reuse it) into ``query_s``.
@@ -27,6 +35,8 @@ import time
 
 import numpy as np
 
+from stereotrack.cell.dead_man import StopEvent
+from stereotrack.cell.operator_input import InputLostError, OperatorInput, OperatorSample
 from stereotrack.errors import StereotrackError
 from stereotrack.robot import Robot
 from stereotrack.sim.surface_path_run import (
@@ -67,10 +77,13 @@ class _TimedSurface:
 
 class SurfacePathPlanner:
     """Args: robot (the follower as placed in the cell, its camera frame the tool's), surface,
-    path, settings (its ``period_s`` the robot's RSI cycle), approach_limit_s."""
+    path, settings (its ``period_s`` the robot's RSI cycle), approach_limit_s; operator and
+    dead_man_s: the enabling input (module docstring; None: the path runs by itself, for an
+    emulated robot)."""
 
     def __init__(self, robot: Robot, surface: Surface, path: ToolPath,
-                 settings: SurfacePathSettings, approach_limit_s: float = 30.0) -> None:
+                 settings: SurfacePathSettings, approach_limit_s: float = 30.0, *,
+                 operator: OperatorInput | None = None, dead_man_s: float = 0.2) -> None:
         self.robot = robot
         self.period_s = settings.period_s
         self.surface = surface
@@ -86,13 +99,24 @@ class SurfacePathPlanner:
         self.t_first_s: float | None = None
         self.t_release_s: float | None = None
         """Server time the reference was released (None: still approaching)."""
-        self._t_near: float | None = None
         self.failure: str | None = None
         self.held_cycles = 0
         self.cycle_s: list[float] = []
         self.query_s: list[float] = []
         self.cycle_t_s: list[float] = []
         """Server time of each call (with ``cycle_s``, ``query_s``)."""
+        self.reference_t_s: list[float] = []
+        """The path reference's own time at each call (s since its release; nan before)."""
+        self.operator = operator
+        self.dead_man_s = float(dead_man_s)
+        self.stops: list[StopEvent] = []
+        self._sample: OperatorSample | None = None
+        self._enabled = operator is None
+        self._clock_s = 0.0
+        """Time run while enabled (the approach's and the reference's clock)."""
+        self._t_prev: float | None = None
+        self._release_clock_s: float | None = None
+        self._near_clock_s: float | None = None
         self._end_s = settings.settle_s + path.length_m / settings.speed_m_s + TAIL_S
 
     @property
@@ -105,35 +129,73 @@ class SurfacePathPlanner:
         self._timed.spent_s = 0.0
         if self.t_first_s is None:
             self.t_first_s = t_s
-        step = self._plan(q_rad, t_s)
+        enabled = self._enabling(t_s - self.t_first_s)
+        if enabled and self._t_prev is not None:
+            self._clock_s += t_s - self._t_prev
+        self._t_prev = t_s
+        step = self._plan(q_rad, t_s) if enabled else None
         self.cycle_s.append(time.perf_counter() - started)
         self.query_s.append(self._timed.spent_s)
         self.cycle_t_s.append(t_s)
+        self.reference_t_s.append(math.nan if self._release_clock_s is None or not enabled
+                                  else self._clock_s - self._release_clock_s)
         return step
+
+    def _enabling(self, t_s: float) -> bool:
+        """The enabling input is held and fresh (module docstring); always without one."""
+        if self.operator is None or self.phase == "done":
+            return self.operator is None
+        try:
+            sample = self.operator.sample(t_s)
+        except InputLostError as exc:
+            self.failure = f"operator input lost: {exc}"
+            log.error("surface path: %s: the robot stops", self.failure)
+            self._stop(t_s, "input lost")
+            self.phase = "done"
+            return False
+        if sample is not None and (self._sample is None or sample.seq > self._sample.seq):
+            self._sample = sample
+        last = self._sample
+        reason = ("no input" if last is None else "released" if not last.enabled
+                  else "stale" if t_s - last.t_s > self.dead_man_s else "")
+        if reason:
+            self._stop(t_s, reason)
+            return False
+        if not self._enabled:
+            log.info("surface path: enabled at t = %.3f s: moving", t_s)
+        self._enabled = True
+        return True
+
+    def _stop(self, t_s: float, reason: str) -> None:
+        if self._enabled:
+            self.stops.append(StopEvent(t_s, reason))
+            log.warning("surface path: %s at t = %.3f s: the robot brakes to rest", reason, t_s)
+        self._enabled = False
 
     def _plan(self, q: np.ndarray, t_s: float) -> list[float] | None:
         if self.phase == "done":
             return None
-        t_first = t_s if self.t_first_s is None else self.t_first_s
+        clock = self._clock_s
         p_start = self.path.points_world_m[0]
         if self.phase == "approach":
             if self._near_start(q, p_start):
-                self._t_near = t_s if self._t_near is None else self._t_near
-                if t_s - self._t_near >= APPROACH_HOLD_S:
+                self._near_clock_s = clock if self._near_clock_s is None else self._near_clock_s
+                if clock - self._near_clock_s >= APPROACH_HOLD_S:
                     self.phase, self.t_release_s = "path", t_s
+                    self._release_clock_s = clock
                     log.info("surface path: at the path's start after %.2f s: following it",
-                             t_s - t_first)
+                             clock)
             else:
-                self._t_near = None
+                self._near_clock_s = None
             if self.phase == "approach":
-                if t_s - t_first > self.approach_limit_s:
+                if clock > self.approach_limit_s:
                     self.failure = (f"the tool did not reach the path's start within "
                                     f"{self.approach_limit_s:g} s of approach")
                     log.error("surface path: %s: holding", self.failure)
                     self.phase = "done"
                     return None
                 return self._step(self._approach, q, p_start)
-        t = t_s - (t_s if self.t_release_s is None else self.t_release_s)
+        t = clock - (clock if self._release_clock_s is None else self._release_clock_s)
         if t > self._end_s:
             self.phase = "done"
             log.info("surface path: at the path's end: braking to rest")

@@ -10,6 +10,10 @@ correction window, monitor, Timeout, Precision), recording its own axes every cy
 loopback (the server in this process, the robot in a worker process on its own clock, as ``cell
 check``) or in one process on simulated time (``in_process``: datagram by datagram, the tests').
 
+With an ``operator`` (a person's gamepad or keyboard), the robot moves only while the enabling
+input is held (the planner's dead-man, the cell file's ``dead_man_s``); without one the path
+runs by itself, which is for the emulated robot only.
+
 Before any socket: the part must be reachable from the cell's start position (the simulated
 approach, :func:`~stereotrack.sim.surface_path_run.approach`, gets there, within the correction
 window), else :class:`~stereotrack.errors.InvalidInputError`.
@@ -80,6 +84,8 @@ class SurfaceCellRun:
     over: str
     """``loopback`` or ``in-process``."""
     failure: str | None
+    stops: tuple[Any, ...] = ()
+    """The dead-man's stops (with an operator): when, why."""
 
     def summary(self) -> dict[str, Any]:
         """The ``--json`` figures: the simulated run's and the RSI's."""
@@ -96,6 +102,7 @@ class SurfaceCellRun:
                       "fault": r.fault, "max_speed_ratio": r.max_speed_ratio,
                       "max_accel_ratio": r.max_accel_ratio,
                       "window_saturations": r.window_saturations},
+            "dead_man_stops": [{"t_s": x.t_s, "reason": x.reason} for x in self.stops],
             "failure": self.failure,
         })
         out.pop("clamped_cycles", None)
@@ -131,8 +138,11 @@ def check_reachable(cell: CellFile, surface: Surface, path: ToolPath,
 
 def run_surface_cell(cell: CellFile, surface: Surface, path: ToolPath,
                      patch_vertices: np.ndarray, settings: SurfacePathSettings, *,
-                     in_process: bool = False, realtime: Any = None) -> SurfaceCellRun:
-    """The run (module docstring). ``settings.period_s`` is replaced by the follower's cycle."""
+                     in_process: bool = False, realtime: Any = None,
+                     operator: Any = None) -> SurfaceCellRun:
+    """The run (module docstring). ``settings.period_s`` is replaced by the follower's cycle;
+    ``operator``: the enabling input (:class:`~stereotrack.cell.operator_input.OperatorInput`;
+    None: the path by itself); the run then ends at the path's end or on a stop signal."""
     from stereotrack.cell.assemble import serve_settings
     from stereotrack.cell.dry_run import emulator_config
     from stereotrack.rsi.pc.factory import build_session
@@ -141,8 +151,11 @@ def run_surface_cell(cell: CellFile, surface: Surface, path: ToolPath,
     s = dataclasses.replace(settings, period_s=cell.follower.period_s)
     check_reachable(cell, surface, path, s)
     robot = cell.follower_robot()
-    planner = SurfacePathPlanner(robot, surface, path, s, APPROACH_LIMIT_S)
+    planner = SurfacePathPlanner(robot, surface, path, s, APPROACH_LIMIT_S, operator=operator,
+                                 dead_man_s=cell.operator.dead_man_s)
     duration = APPROACH_LIMIT_S + s.settle_s + path.length_m / s.speed_m_s + 5.0
+    if operator is not None:  # held by a person: as long as the path takes (or Ctrl-C)
+        duration = 3600.0 if not in_process else 4 * duration
     fs = serve_settings(cell.follower, local=True, duration_s=duration)
     session, _ = build_session(fs, StaticTarget(path.points_world_m[0]), planner=planner)
     cfg = dataclasses.replace(emulator_config(cell.follower), trace_every=1)
@@ -236,15 +249,18 @@ def _figures(cell: CellFile, robot: Any, surface: Surface, path: ToolPath,
     cycle = np.asarray(planner.cycle_s)[on_path]
     query = np.asarray(planner.query_s)[on_path]
     clamps = dict(session.stats.clamps)
+    at = np.searchsorted(cyc_t, t_robot[keep] + clock_start_s, side="right") - 1
+    t_ref = np.where(at >= 0, np.asarray(planner.reference_t_s)[np.maximum(at, 0)], np.nan)
     run = path_figures(robot, surface, path, patch_vertices, t_rel[keep], q_act[keep], s, cycle,
-                       clamps, float(t_rel[keep][-1]))
+                       clamps, float(t_rel[keep][-1]), t_reference_s=t_ref)
     run = dataclasses.replace(run, commands_beyond_limits=beyond)
     first = planner.t_first_s if planner.t_first_s is not None else t_release
     return SurfaceCellRun(run, dataclasses.replace(report, trace=()), clamps, reply,
                           _percentiles_us(cycle), _percentiles_us(query),
                           _pointing_cycle_us(robot, q_act[keep], path.points_world_m[0],
                                              s.period_s),
-                          float(t_release - first), s.period_s, over, failure)
+                          float(t_release - first), s.period_s, over, failure,
+                          tuple(planner.stops))
 
 
 def _pointing_cycle_us(robot: Any, Q: np.ndarray, p_m: np.ndarray, period_s: float,

@@ -89,6 +89,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                       help="over RSI against the cell file's follower, emulated (the dry run)")
     r.add_argument("--in-process", action="store_true",
                    help="with --emulated: on simulated time in one process (no sockets)")
+    r.add_argument("--input", choices=("gamepad", "keyboard"), default=None,
+                   help="with --emulated: the robot moves only while you hold the enabling "
+                   "input (the gamepad's dead-man button, the keyboard); default: the path "
+                   "runs by itself (emulated robots only)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
@@ -107,11 +111,14 @@ def _check_mode(args: argparse.Namespace) -> None:
     from stereotrack.errors import InvalidInputError
 
     if args.simulate:
-        if args.cell is not None or args.in_process:
+        if args.cell is not None or args.in_process or args.input is not None:
             raise InvalidInputError("--simulate", "no CELL and no --in-process (the simulated "
                                     "KR 16-2; a cell's follower: CELL --emulated)",
-                                    f"{args.cell or '--in-process'}")
+                                    f"{args.cell or args.input or '--in-process'}")
         return
+    if args.input is not None and not args.emulated:
+        raise InvalidInputError("--input", "with --emulated (the real follower's run is not "
+                                "built)", f"--input {args.input}")
     if not args.emulated:
         raise InvalidInputError(
             "mode", "--simulate, or CELL --emulated (the dry run against the cell's emulated "
@@ -121,6 +128,9 @@ def _check_mode(args: argparse.Namespace) -> None:
     if args.q0_deg is not None:
         raise InvalidInputError("--q0-deg", "none with --emulated (the robot starts at the "
                                 "cell file's follower start_deg)", f"{args.q0_deg}")
+    if args.input is not None and args.in_process:
+        raise InvalidInputError("--input", "a run over loopback (a person's input runs on the "
+                                "wall clock), without --in-process", f"--input {args.input}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -211,8 +221,18 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     from stereotrack.cli.log_lines import flush_repeated_warnings
 
     cell = load_cell_file(args.cell)
-    result = run_surface_cell(cell, surface, path, patch, settings, in_process=args.in_process,
-                              realtime=realtime)
+    operator = None
+    if args.input is not None:
+        from stereotrack.cell.run import operator_input
+
+        operator = operator_input(cell, args.input)
+    try:
+        result = run_surface_cell(cell, surface, path, patch, settings,
+                                  in_process=args.in_process, realtime=realtime,
+                                  operator=operator)
+    finally:
+        if operator is not None:
+            operator.close()
     flush_repeated_warnings()
     summary = {**head, "cell": cell.source, **result.summary()}
     _print(summary, args.json)

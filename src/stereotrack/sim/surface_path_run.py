@@ -234,15 +234,20 @@ def path_figures(robot: Robot, surface: Surface, path: ToolPath, patch_vertices:
                  t_s: np.ndarray, q_rad: np.ndarray, settings: SurfacePathSettings,
                  cycle_s: np.ndarray, clamped_cycles: dict[str, int], wall_s: float, *,
                  paint: tuple[np.ndarray, np.ndarray] | None = None,
-                 limits: SafetyLimits | None = None) -> SurfacePathRun:
+                 limits: SafetyLimits | None = None,
+                 t_reference_s: np.ndarray | None = None) -> SurfacePathRun:
     """The run's figures (module docstring) from the joints q (K+1, n) at times t (s since the
     reference was released, evenly spaced): simulated, or an emulated robot's own axes.
-    ``limits``: the safety layer's, to count the commands beyond them (0 without)."""
+    ``limits``: the safety layer's, to count the commands beyond them (0 without);
+    ``t_reference_s``: the reference's own time at each sample where it stopped while the
+    robot was held (nan: held, neither on the path nor spraying; default t)."""
     s = settings
     V = s.speed_m_s
     t = np.asarray(t_s, dtype=float)
-    own = V * (t - s.settle_s)
-    on_path = (own >= 0) & (own <= path.length_m)
+    t_ref = t if t_reference_s is None else np.asarray(t_reference_s, dtype=float)
+    moving = np.isfinite(t_ref)
+    own = V * (np.where(moving, t_ref, -1e9) - s.settle_s)
+    on_path = moving & (own >= 0) & (own <= path.length_m)
     _, spray = path.at(own)
     spray = spray & on_path
     over = path.over_patch(own) & on_path
