@@ -1,8 +1,8 @@
 """``stereotrack surface run CELL --emulated``: the pipe elbow over RSI against the cell's
 emulated KR C4, in one process and over loopback (short runs that end on the planner's cycles,
 never on wall time): the figures of the simulated run, no command beyond a limit, no fault, the
-mesh query against the RSI cycle; bad input refused before any socket; the real follower
-refused."""
+mesh query against the RSI cycle; the enabling input released and lost; bad input refused
+before any socket; a script on the real follower refused."""
 
 from __future__ import annotations
 
@@ -10,16 +10,14 @@ import json
 
 import numpy as np
 import pytest
+from surface_parts import Hand, elbow
 
 import stereotrack as st
 from stereotrack.cell import load_cell_file
 from stereotrack.cell.surface_planner import SurfacePathPlanner
 from stereotrack.cell.surface_run import check_reachable, run_surface_cell
 from stereotrack.cli.main import main
-from stereotrack.mesh_samples import SAMPLES, load_sample
-from stereotrack.rsi.pc.factory import T_from_xyz_rpy
 from stereotrack.sim.surface_path_run import SurfacePathSettings
-from stereotrack.tool_path import Chart, patch_vertices, raster_path
 
 SMALL = ["surface", "run", "--sample", "elbow", "--patch-mm", "100", "60", "--spacing-mm",
          "50", "--json"]
@@ -28,16 +26,6 @@ SIM_KEYS = {"normal_error_deg", "standoff_error_mm", "speed_error_pct", "coverag
 RSI_KEYS = {"mesh_query_us", "pointing_cycle_us", "rsi_cycle_us", "cycle_share_of_rsi_cycle",
             "reply_latency_us", "safety_clamps", "robot", "approach_s", "dead_man_stops",
             "failure"}
-
-
-def _elbow(pose=None):  # noqa: ANN001, ANN202
-    sample = SAMPLES["elbow"]
-    T = T_from_xyz_rpy(*(pose or (sample.pose_xyz_m, sample.pose_rpy_deg)))
-    surface = load_sample("elbow", T)
-    chart = Chart.in_part(surface, sample.chart_centre_part_m, sample.chart_view_part,
-                          sample.chart_u_part)
-    path = raster_path(surface, chart, 0.1, 0.06, 0.05, 0.03)
-    return surface, path, patch_vertices(surface, chart, 0.1, 0.06)
 
 
 def _check(out: dict, figures_within: float = 1.0) -> None:
@@ -74,7 +62,7 @@ def test_the_elbow_in_process_agrees_with_the_simulated_run(capsys) -> None:
 
 
 def test_the_elbow_over_loopback_ends_on_its_cycles() -> None:
-    surface, path, patch = _elbow()
+    surface, path, patch = elbow()
     run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings())
     out = run.summary()
     _check(out, figures_within=3.0)
@@ -85,7 +73,7 @@ def test_the_elbow_over_loopback_ends_on_its_cycles() -> None:
 
 def test_the_planner_holds_after_the_path_and_on_an_approach_that_never_ends() -> None:
     cell = load_cell_file(None)
-    surface, path, _ = _elbow()
+    surface, path, _ = elbow()
     s = SurfacePathSettings()
     q_start = check_reachable(cell, surface, path, s)
     planner = SurfacePathPlanner(cell.follower_robot(), surface, path, s, approach_limit_s=1.0)
@@ -112,14 +100,21 @@ def test_bad_input_over_rsi_says_one_line(capsys, extra: list[str], message: str
     assert err and message in err[-1] and err[-1].startswith("stereotrack surface run: error")
 
 
-def test_the_real_follower_and_mixed_modes_are_refused(capsys) -> None:
-    assert main([*SMALL, "cell.toml"]) == 2  # refused before the file is read
+def test_a_script_on_the_real_follower_and_mixed_modes_are_refused(tmp_path, capsys) -> None:
+    from importlib import resources
+
+    shipped = resources.files("stereotrack") / "cell" / "cells" / "paper_lab.toml"
+    cell = tmp_path / "scripted.toml"
+    cell.write_text(shipped.read_text().replace('input = "gamepad"', 'input = "scripted"'))
+    assert main([*SMALL, str(cell)]) == 2  # the real follower, driven by a script: refused
     err = capsys.readouterr().err
-    assert "no operator" in err and "--emulated" in err
+    assert "human input" in err and "--emulated" in err
+    assert main([*SMALL, str(cell), "--in-process"]) == 2
+    assert "--in-process" in capsys.readouterr().err
     assert main([*SMALL, "--simulate", "--in-process"]) == 2
     assert "--simulate" in capsys.readouterr().err
-    assert main([*SMALL, "cell.toml", "--input", "gamepad"]) == 2
-    assert "not built" in capsys.readouterr().err
+    assert main([*SMALL, "--emulated", "--local"]) == 2
+    assert "--local" in capsys.readouterr().err
     assert main([*SMALL, "--emulated", "--in-process", "--input", "keyboard"]) == 2
     assert "wall clock" in capsys.readouterr().err
 
@@ -129,34 +124,12 @@ def test_a_stand_off_under_the_tool_is_refused_by_the_settings() -> None:
         SurfacePathSettings(standoff_m=0.1, tool_length_m=0.15)
 
 
-class _Hand:
-    """A person's enabling input (OperatorInput): held, but released over ``released_s`` and
-    gone (InputLostError) from ``lost_at_s``, on the planner's clock."""
-
-    def __init__(self, released_s: tuple[float, float] = (0.0, 0.0),
-                 lost_at_s: float = float("inf")) -> None:
-        self.released_s = released_s
-        self.lost_at_s = lost_at_s
-        self.seq = 0
-
-    def sample(self, t_s: float):  # noqa: ANN201
-        from stereotrack.cell.operator_input import InputLostError, OperatorSample
-
-        if t_s >= self.lost_at_s:
-            raise InputLostError("the gamepad was unplugged")
-        self.seq += 1
-        held = not (self.released_s[0] <= t_s < self.released_s[1])
-        return OperatorSample(np.zeros(3), held, t_s, self.seq)
-
-    def close(self) -> None:
-        return None
-
 
 def test_the_robot_moves_only_while_the_enabling_input_is_held() -> None:
-    surface, path, patch = _elbow()
+    surface, path, patch = elbow()
     cell = load_cell_file(None)
     run = run_surface_cell(cell, surface, path, patch, SurfacePathSettings(), in_process=True,
-                           operator=_Hand(released_s=(3.0, 3.8)))
+                           operator=Hand(released_s=(3.0, 3.8)))
     out = run.summary()
     assert [s["reason"] for s in out["dead_man_stops"]] == ["released"]
     assert out["failure"] is None and out["commands_beyond_limits"] == 0
@@ -171,9 +144,9 @@ def test_the_robot_moves_only_while_the_enabling_input_is_held() -> None:
 
 
 def test_a_lost_input_stops_the_robot_and_fails_the_run() -> None:
-    surface, path, patch = _elbow()
+    surface, path, patch = elbow()
     run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings(),
-                           in_process=True, operator=_Hand(lost_at_s=3.5))
+                           in_process=True, operator=Hand(lost_at_s=3.5))
     out = run.summary()
     assert "unplugged" in out["failure"]
     assert [s["reason"] for s in out["dead_man_stops"]] == ["input lost"]

@@ -105,6 +105,8 @@ class SurfacePathPlanner:
         self.query_s: list[float] = []
         self.cycle_t_s: list[float] = []
         """Server time of each call (with ``cycle_s``, ``query_s``)."""
+        self.q_rad: list[np.ndarray] = []
+        """The joint estimate of each call."""
         self.reference_t_s: list[float] = []
         """The path reference's own time at each call (s since its release; nan before)."""
         self.operator = operator
@@ -137,6 +139,7 @@ class SurfacePathPlanner:
         self.cycle_s.append(time.perf_counter() - started)
         self.query_s.append(self._timed.spent_s)
         self.cycle_t_s.append(t_s)
+        self.q_rad.append(np.array(q_rad, dtype=float))
         self.reference_t_s.append(math.nan if self._release_clock_s is None or not enabled
                                   else self._clock_s - self._release_clock_s)
         return step

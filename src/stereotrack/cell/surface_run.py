@@ -54,7 +54,8 @@ from stereotrack.sim.surface_path_run import (
 from stereotrack.surfaces import Surface
 from stereotrack.tool_path import ToolPath
 
-__all__ = ["SurfaceCellRun", "check_reachable", "run_surface_cell"]
+__all__ = ["APPROACH_LIMIT_S", "SurfaceCellRun", "check_reachable", "percentiles_us",
+           "run_surface_cell"]
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +111,8 @@ class SurfaceCellRun:
         return out
 
 
-def _percentiles_us(values_s: np.ndarray) -> dict[str, float]:
+def percentiles_us(values_s: np.ndarray) -> dict[str, float]:
+    """Median and p99 of times in seconds, in microseconds (nan for none)."""
     us = 1e6 * np.asarray(values_s, dtype=float)
     if us.size == 0:
         return {"median": math.nan, "p99": math.nan}
@@ -256,7 +258,7 @@ def _figures(cell: CellFile, robot: Any, surface: Surface, path: ToolPath,
     run = dataclasses.replace(run, commands_beyond_limits=beyond)
     first = planner.t_first_s if planner.t_first_s is not None else t_release
     return SurfaceCellRun(run, dataclasses.replace(report, trace=()), clamps, reply,
-                          _percentiles_us(cycle), _percentiles_us(query),
+                          percentiles_us(cycle), percentiles_us(query),
                           _pointing_cycle_us(robot, q_act[keep], path.points_world_m[0],
                                              s.period_s),
                           float(t_release - first), s.period_s, over, failure,
@@ -278,5 +280,5 @@ def _pointing_cycle_us(robot: Any, Q: np.ndarray, p_m: np.ndarray, period_s: flo
         started = time.perf_counter()
         ctrl.step_unchecked(q, p_m, None)
         spent.append(time.perf_counter() - started)
-    return _percentiles_us(np.asarray(spent))
+    return percentiles_us(np.asarray(spent))
 

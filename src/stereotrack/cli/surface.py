@@ -11,8 +11,11 @@ frame seen along the part's -z, passes along its x), or read from ``--path-csv``
 * ``CELL --emulated`` (the dry run): the cell file's follower over RSI against its emulated
   controller, from its start position, the part placed in the cell's world frame
   (:mod:`stereotrack.cell.surface_run`); ``--in-process`` on simulated time;
-* ``CELL`` alone, the real follower: refused. The path would move the robot with nobody at its
-  controls; like ``cell run``'s scripted leader, a script moves emulated robots only.
+* ``CELL`` (no ``--emulated``), the real follower (:mod:`stereotrack.cell.surface_robot`): the
+  robot moves only while a person holds the enabling input (``--input gamepad|keyboard``,
+  default the cell file's ``[operator] input``); a scripted input is refused, as ``cell run``
+  refuses a scripted leader: a script moves emulated robots only. ``--local``: accept any sender
+  (an emulated robot on this machine).
 
 Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
 (``--json``: one object; over RSI also :meth:`~stereotrack.cell.surface_run.SurfaceCellRun.
@@ -46,11 +49,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "the KR 16-2 simulated; CELL --emulated: the cell file's follower over "
                         "RSI against its emulated controller (the dry run: its safety layer, "
                         "the commands beyond a limit, the mesh query against the RSI cycle). "
-                        "The real follower is refused: the path would move it with no operator "
-                        "at its controls.")
+                        "CELL alone: the real follower, moving only while you hold the "
+                        "enabling input (--input gamepad|keyboard); never by a script.")
     r.add_argument("cell", nargs="?", type=Path, default=None, metavar="CELL",
-                   help="the cell file whose follower holds the tool (with --emulated; default "
-                   "the shipped example, paper_lab.toml)")
+                   help="the cell file whose follower holds the tool (with --emulated "
+                   "default the shipped example, paper_lab.toml; without it: the real robot)")
     part = r.add_mutually_exclusive_group()
     part.add_argument("--mesh", type=Path, default=None, metavar="PART",
                       help="the part's mesh (STL, OBJ, PLY)")
@@ -90,9 +93,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--in-process", action="store_true",
                    help="with --emulated: on simulated time in one process (no sockets)")
     r.add_argument("--input", choices=("gamepad", "keyboard"), default=None,
-                   help="with --emulated: the robot moves only while you hold the enabling "
-                   "input (the gamepad's dead-man button, the keyboard); default: the path "
-                   "runs by itself (emulated robots only)")
+                   help="the robot moves only while you hold the enabling input (the "
+                   "gamepad's dead-man button, the keyboard); default: the real follower the "
+                   "cell file's [operator] input, the emulated one the path by itself")
+    r.add_argument("--local", action="store_true",
+                   help="the real follower's run: accept datagrams from any sender (an "
+                   "emulated robot on this machine)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
@@ -116,18 +122,20 @@ def _check_mode(args: argparse.Namespace) -> None:
                                     "KR 16-2; a cell's follower: CELL --emulated)",
                                     f"{args.cell or args.input or '--in-process'}")
         return
-    if args.input is not None and not args.emulated:
-        raise InvalidInputError("--input", "with --emulated (the real follower's run is not "
-                                "built)", f"--input {args.input}")
-    if not args.emulated:
+    if not args.emulated and args.cell is None:
         raise InvalidInputError(
-            "mode", "--simulate, or CELL --emulated (the dry run against the cell's emulated "
-            "follower); the real follower is refused: the path would move it with no operator "
-            "holding an enabling input",
-            f"CELL {args.cell} alone" if args.cell is not None else "neither")
+            "mode", "--simulate, CELL --emulated (the dry run against the cell's emulated "
+            "follower), or CELL (the real follower, held by a person's enabling input)",
+            "neither")
     if args.q0_deg is not None:
-        raise InvalidInputError("--q0-deg", "none with --emulated (the robot starts at the "
-                                "cell file's follower start_deg)", f"{args.q0_deg}")
+        raise InvalidInputError("--q0-deg", "none over RSI (the robot starts at the cell "
+                                "file's follower start_deg)", f"{args.q0_deg}")
+    if args.local and args.emulated:
+        raise InvalidInputError("--local", "the real follower's run (the emulated one is on "
+                                "loopback anyway)", "--local --emulated")
+    if not args.emulated and args.in_process:
+        raise InvalidInputError("--in-process", "with --emulated (the real follower runs on "
+                                "its own clock)", "--in-process")
     if args.input is not None and args.in_process:
         raise InvalidInputError("--input", "a run over loopback (a person's input runs on the "
                                 "wall clock), without --in-process", f"--input {args.input}")
@@ -188,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
         cone=SprayCone(args.spray_half_angle_deg, args.spray_beta), tool_length_m=tool / 1e3)
     patch = patch_vertices(surface, chart, L, W)
     head = {"mesh": str(mesh_file.name), "pose": list(pose)}
-    if args.emulated:
+    if args.emulated or args.cell is not None:
         return _over_rsi(args, surface, path, patch, settings, head, realtime)
     robot = load_robot("kr16_2")
     q0 = args.q0_deg if args.q0_deg is not None else (
@@ -214,22 +222,29 @@ def _print(summary: dict, as_json: bool) -> None:
 
 def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: dict,  # noqa: ANN001
               realtime) -> int:  # noqa: ANN001
-    """The dry run against the cell's emulated follower; exit status 1 on a failure, a fault or
-    a command beyond a limit."""
+    """The dry run against the cell's emulated follower, or the real follower held by a
+    person's input; exit status 1 on a failure, a fault or a command beyond a limit."""
     from stereotrack.cell import load_cell_file
+    from stereotrack.cell.operator_input import require_human_input
+    from stereotrack.cell.run import operator_input
+    from stereotrack.cell.surface_robot import run_surface_robot
     from stereotrack.cell.surface_run import run_surface_cell
     from stereotrack.cli.log_lines import flush_repeated_warnings
 
     cell = load_cell_file(args.cell)
-    operator = None
-    if args.input is not None:
-        from stereotrack.cell.run import operator_input
-
-        operator = operator_input(cell, args.input)
+    kind = args.input or (None if args.emulated else cell.operator.input)
+    if not args.emulated:  # before any device or socket is opened
+        require_human_input(kind, "--input" if args.input else f"{cell.source}: [operator] "
+                            "input", "a script moves the emulated follower only: --emulated")
+    operator = None if kind is None else operator_input(cell, kind)
     try:
-        result = run_surface_cell(cell, surface, path, patch, settings,
-                                  in_process=args.in_process, realtime=realtime,
-                                  operator=operator)
+        if args.emulated:
+            result = run_surface_cell(cell, surface, path, patch, settings,
+                                      in_process=args.in_process, realtime=realtime,
+                                      operator=operator)
+        else:
+            result = run_surface_robot(cell, surface, path, patch, settings, operator,
+                                       input_kind=kind, local=args.local, realtime=realtime)
     finally:
         if operator is not None:
             operator.close()
