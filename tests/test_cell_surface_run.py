@@ -63,7 +63,12 @@ def test_the_elbow_in_process_agrees_with_the_simulated_run(capsys) -> None:
 
 def test_the_elbow_over_loopback_ends_on_its_cycles() -> None:
     surface, path, patch = elbow()
-    run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings())
+    from stereotrack.rsi.timing.realtime import RealtimeSettings
+
+    # at real-time priority, as a lab runs it: on a busy machine the emulated robot otherwise
+    # stops at its RSI Timeout, its own cycles late
+    run = run_surface_cell(load_cell_file(None), surface, path, patch, SurfacePathSettings(),
+                           realtime=RealtimeSettings(rt_priority=50))
     out = run.summary()
     _check(out, figures_within=3.0)
     assert out["over"] == "loopback"
