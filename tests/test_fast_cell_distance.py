@@ -218,9 +218,10 @@ def test_capsule_box_matches_coal_outside_the_box(p0, d1, r, half, rpy, shrink):
     if d + r > 1e-6:  # the segment outside the box: exact (inside: see segment_distance)
         # coal's GJK on a capsule of radius ~0 (a bare segment) is off by up to ~1e-4 m (seen:
         # 0.70004 for a segment 0.7 m above a box's face, where 0.7 is exact)
-        # and where the capsule still reaches into the box, coal's depth comes from EPA, to
-        # ~1e-7 m (seen: -0.0828250 against the exact -0.0828252)
-        tol = 1e-4 if r <= 1e-3 else 1e-8 if d > 0 else 1e-6
+        # where the capsule still reaches into the box, coal's depth comes from EPA, to ~1e-7 m
+        # (seen: -0.0828250 against the exact -0.0828252), and its GJK, outside, to ~1e-7 m too
+        # (seen: 0.0750001 for a capsule end 0.075 m above a face, where 0.075 is exact)
+        tol = 1e-4 if r <= 1e-3 else 1e-6
         assert d == pytest.approx(ref, abs=tol)
     else:
         assert d <= -r + 1e-12
