@@ -298,9 +298,17 @@ class RsiServer:
                     if t_finished is None:
                         t_finished = now
                     quiet = now - self._t_last_rx > 5 * period
-                    if session.safety is None or now - t_finished >= opts.stop_grace_s or (
-                            session.stop_sent and session.formatter.stop_tag and quiet):
+                    if session.safety is None or now - t_finished >= opts.stop_grace_s:
                         break
+                    if session.stop_sent and session.formatter.stop_tag and quiet:
+                        # quiet, or this process was not scheduled: a datagram waiting in the
+                        # socket is a robot that has not taken the Stop yet (its answer late,
+                        # on a busy PC): it is answered with Stop again, not left unanswered
+                        pending = ep.recv(wait=False)
+                        if pending is None:
+                            break
+                        self._serve(pending)
+                        continue
                 elif session.stop_requested and not session.finished and (
                         now - self._t_last_rx > opts.stop_grace_s):
                     log.warning("stopping without a robot: it has been silent for %.1f s",
