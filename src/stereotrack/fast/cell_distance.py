@@ -164,21 +164,28 @@ def _capsule_ends_into(geoms, frames, ends):
         j = int(geoms[g, G_JOINT])
         if j < 0 and ends[g, 9] == 1.0:  # fixed in the world: placed once
             continue
-        for e in range(2):
-            b = G_A if e == 0 else G_B
-            x0, x1, x2 = geoms[g, b], geoms[g, b + 1], geoms[g, b + 2]
-            if j < 0:
-                ends[g, 3 * e] = x0
-                ends[g, 3 * e + 1] = x1
-                ends[g, 3 * e + 2] = x2
-            else:
-                f = frames[j]
-                ends[g, 3 * e] = f[9] + f[0] * x0 + f[1] * x1 + f[2] * x2
-                ends[g, 3 * e + 1] = f[10] + f[3] * x0 + f[4] * x1 + f[5] * x2
-                ends[g, 3 * e + 2] = f[11] + f[6] * x0 + f[7] * x1 + f[8] * x2
-        for k in range(3):
-            ends[g, 6 + k] = 0.5 * (ends[g, k] + ends[g, 3 + k])
+        capsule_world_ends_into(geoms, g, j, frames, ends)
         ends[g, 9] = 1.0 if j < 0 else 0.0
+
+
+@inline_kernel
+def capsule_world_ends_into(geoms, g, j, frames, ends):
+    """ends[g, 0:9] = capsule g's end points (6) and midpoint (3) in the world, from its
+    points in the frame of joint ``j`` (-1: already the world's)."""
+    for e in range(2):
+        b = G_A if e == 0 else G_B
+        x0, x1, x2 = geoms[g, b], geoms[g, b + 1], geoms[g, b + 2]
+        if j < 0:
+            ends[g, 3 * e] = x0
+            ends[g, 3 * e + 1] = x1
+            ends[g, 3 * e + 2] = x2
+        else:
+            f = frames[j]
+            ends[g, 3 * e] = f[9] + f[0] * x0 + f[1] * x1 + f[2] * x2
+            ends[g, 3 * e + 1] = f[10] + f[3] * x0 + f[4] * x1 + f[5] * x2
+            ends[g, 3 * e + 2] = f[11] + f[6] * x0 + f[7] * x1 + f[8] * x2
+    for k in range(3):
+        ends[g, 6 + k] = 0.5 * (ends[g, k] + ends[g, 3 + k])
 
 
 @kernel

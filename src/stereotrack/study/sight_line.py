@@ -43,7 +43,7 @@ import numpy as np
 
 from stereotrack.collision.model import CollisionModel
 from stereotrack.errors import InvalidInputError
-from stereotrack.fast.cell_distance import FRAME_WIDTH, tree_frames_into
+from stereotrack.fast.cell_distance import FRAME_WIDTH, capsule_world_ends_into, tree_frames_into
 from stereotrack.fast.collision_layout import (
     CAPSULE,
     G_A,
@@ -100,19 +100,7 @@ def _obstacle_ends_into(geoms, obstacles, frames, ends):
         g = obstacles[i]
         if geoms[g, G_KIND] != CAPSULE:
             continue
-        j = int(geoms[g, G_JOINT])
-        for e in range(2):
-            b = G_A if e == 0 else G_B
-            x0, x1, x2 = geoms[g, b], geoms[g, b + 1], geoms[g, b + 2]
-            if j < 0:
-                ends[g, 3 * e], ends[g, 3 * e + 1], ends[g, 3 * e + 2] = x0, x1, x2
-            else:
-                f = frames[j]
-                ends[g, 3 * e] = f[9] + f[0] * x0 + f[1] * x1 + f[2] * x2
-                ends[g, 3 * e + 1] = f[10] + f[3] * x0 + f[4] * x1 + f[5] * x2
-                ends[g, 3 * e + 2] = f[11] + f[6] * x0 + f[7] * x1 + f[8] * x2
-        for c in range(3):
-            ends[g, 6 + c] = 0.5 * (ends[g, c] + ends[g, 3 + c])
+        capsule_world_ends_into(geoms, g, int(geoms[g, G_JOINT]), frames, ends)
 
 
 @kernel
