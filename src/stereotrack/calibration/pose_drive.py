@@ -15,10 +15,12 @@ clamps it as every command; once the leg's time is over and the command stands o
 ``ARRIVED_RAD``) the drive holds (the safety layer keeps the leader at rest) until the next
 release. A command short of q_j at the leg's end (steps the robot did not take: a rollback after
 its Delay rose, a clamp) starts the leg again from where the command is: the pictures are taken
-at the planned poses, never where a leg happened to stop. After ``MAX_LEGS`` legs short of it
-(a command the safety layer keeps from the pose: its joint range, its correction window) the
-drive gives up on the pose: :attr:`PoseDrive.short_of_pose` says how far, and the coordinator
-stops the drive with that cause.
+at the planned poses, never where a leg happened to stop. After ``MAX_STUCK_LEGS`` legs in a row
+that did not bring the command nearer (to within ``PROGRESS`` of the nearest it had been: a
+command the safety layer keeps from the pose, its joint range, its correction window), or
+``MAX_LEGS`` legs in all, the drive gives up on the pose: :attr:`PoseDrive.short_of_pose` says
+how far, and the coordinator stops the drive with that cause. Legs that each get nearer (a loaded
+PC whose late answers roll steps back) go on.
 
 With a ``dead_man`` (the real cell), every cycle first asks the operator's input through it
 (:class:`~stereotrack.cell.dead_man.DeadMan`: the enabling button held, fresh samples); on a
@@ -49,8 +51,12 @@ log = logging.getLogger(__name__)
 _MIN_LEG_S = 0.3
 ARRIVED_RAD = 1e-6
 """The command stands on the pose: every joint within this of it."""
-MAX_LEGS = 5
-"""Legs again to one pose, short of it, before the drive gives up (module docstring)."""
+MAX_STUCK_LEGS = 5
+"""Legs in a row that did not bring the command nearer the pose, before the drive gives up."""
+MAX_LEGS = 50
+"""Legs again to one pose in all, before the drive gives up (module docstring)."""
+PROGRESS = 0.9
+"""A leg brought the command nearer: its distance to the pose below this share of the best."""
 
 
 def smooth_step(x: float) -> float:
@@ -111,6 +117,8 @@ class PoseDrive:
         self._t_end: float | None = None
         self._path_over = False
         self._legs = 0
+        self._stuck = 0
+        self._best_short = math.inf
         self.short_of_pose: tuple[int, float] | None = None
         """(pose, largest joint distance [deg]) of a pose the command did not reach."""
 
@@ -128,7 +136,8 @@ class PoseDrive:
             self._t0 = None
             self._t_end = None
             self._path_over = False
-            self._legs = 0
+            self._legs = self._stuck = 0
+            self._best_short = math.inf
             self.follower_goal_rad = self.goals_q[self._index].copy()
 
     def arrived_at_s(self) -> float | None:
@@ -155,7 +164,12 @@ class PoseDrive:
             if self._path_over:  # the last step went out: did the command reach the pose?
                 self._path_over = False
                 short = float(np.max(np.abs(self.poses_q[j] - q_cmd)))
-                if short <= ARRIVED_RAD or self._legs >= MAX_LEGS:
+                if short < PROGRESS * self._best_short:
+                    self._best_short, self._stuck = short, 0
+                else:
+                    self._stuck += 1
+                if (short <= ARRIVED_RAD or self._stuck >= MAX_STUCK_LEGS
+                        or self._legs >= MAX_LEGS):
                     if short > ARRIVED_RAD:
                         self.short_of_pose = (j, math.degrees(short))
                     self._t_end = t_s
