@@ -286,8 +286,8 @@ def test_pose_drive_gives_up_on_a_pose_the_command_cannot_reach(cell) -> None:  
 
 def test_pose_drive_goes_on_while_each_leg_gets_nearer(cell) -> None:  # noqa: ANN001
     """A loaded PC whose late answers roll steps back: at each leg's last step the command rolls
-    back half its way, yet each leg gets nearer; the drive goes on past ``MAX_STUCK_LEGS`` legs and stands on the
-    pose (it gave up after 5 legs, 3.7 deg short, on a busy PC)."""
+    back half its way, yet each leg gets nearer; the drive goes on past ``MAX_STUCK_LEGS`` legs
+    and stands on the pose (it gave up after 5 legs, 3.7 deg short, on a busy PC)."""
     from stereotrack.calibration.pose_drive import ARRIVED_RAD, MAX_STUCK_LEGS
 
     robot = cell.leader_robot()
