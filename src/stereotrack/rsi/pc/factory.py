@@ -20,7 +20,7 @@ import numpy as np
 from stereotrack.errors import InvalidInputError
 from stereotrack.robot import Robot
 from stereotrack.rsi.pc.leader import LeaderRsiTarget
-from stereotrack.rsi.pc.safety import SafetyLimits
+from stereotrack.rsi.pc.safety import SafetyLimits, wire_quantum_rad
 from stereotrack.rsi.pc.server import RsiServer, ServerOptions
 from stereotrack.rsi.pc.session import FollowerSession, Planner, SessionConfig
 from stereotrack.rsi.pc.stats import SessionStats
@@ -186,7 +186,8 @@ def build_session(settings: ServeSettings, source: TargetSource | None = None, *
         robot, T, speed_fraction=settings.speed_fraction,
         accel_rad_s2=settings.accel_per_s * robot.speed_limit_rad_s, joint_margin_rad=margin,
         window_rad=math.radians(settings.window_deg),
-        quantum_rad=math.radians(10.0 ** -settings.decimals))
+        quantum_rad=math.radians(10.0 ** -settings.decimals),
+        applied_quantum_rad=wire_quantum_rad(settings.decimals, settings.apply_decimals))
     controller: Any = planner
     if planner is None:
         objectives = [] if settings.level_camera_gain_per_s <= 0 else [

@@ -3,13 +3,19 @@
 Per cycle of period T, with the last command q_k and the last step s_k = q_k - q_(k-1), the next
 step s = q_(k+1) - q_k is clipped, joint by joint, to the intersection of
 
-    |s| <= v_max T - eps                      (speed: robot limit, or a tighter application one)
+    |s| <= v_max T - max(eps, eps_a)          (speed: robot limit, or a tighter application one)
     |s - s_k| <= a_max T^2 - 2 eps            (acceleration)
     s <= b(d_up),  -s <= b(d_down),   b(d) = sqrt(delta^2 + 2 delta d) - delta,  delta = a_max T^2
 
 where d_up, d_down are the distances from q_k to the nearer of the joint range (less a margin)
 and the robot's correction window (AXISCORR, relative to the start position, less a margin), and
-eps is the wire resolution (the rounding of the sent value must not push a step past a limit).
+eps is the wire resolution (the rounding of the sent value must not push a step past a limit),
+eps_a the unit of the robot's own rounding of what it applies (0.01 deg: the step it takes from
+two rounded totals is up to eps_a off the command's; :func:`wire_quantum_rad`). eps_a is kept
+off the speed bound only, the robot's: a step change may differ by up to 2 eps_a from the
+command's, which a_max (the application's, a fraction of the robot's: 5 v_max per second against
+the controller's higher limit) absorbs; at a 4 ms cycle a_max T^2 is itself about one 0.01 deg
+unit.
 b(d) is the largest step from which the joint can still stop within d decelerating at a_max:
 s + s^2 / (2 delta) <= d. It is <= d, and if s_k <= b(d_k) then s_k - delta <= b(d_k - s_k), so
 the intersection is never empty: a joint brakes smoothly to a stop at the boundary instead of
@@ -38,7 +44,7 @@ import numpy as np
 from stereotrack.errors import InvalidInputError
 from stereotrack.robot import Robot
 
-__all__ = ["Clamp", "Proposal", "SafetyLayer", "SafetyLimits", "SafetyResult"]
+__all__ = ["Clamp", "Proposal", "SafetyLayer", "SafetyLimits", "SafetyResult", "wire_quantum_rad"]
 
 DEFAULT_ACCEL_PER_S = 5.0
 """Default acceleration bound as a multiple of the speed limit (full speed in 0.2 s): the
@@ -109,6 +115,8 @@ class SafetyLimits:
     accel_rad_s2: np.ndarray
     quantum_rad: float
     """The wire resolution eps."""
+    applied_quantum_rad: float = 0.0
+    """eps_a: the unit of the robot's rounding of what it applies (0: none)."""
 
     def for_period(self, period_s: float) -> SafetyLimits:
         """The same speed and acceleration bounds for another cycle T' (steps v_max T' - eps,
@@ -133,6 +141,7 @@ class SafetyLimits:
         window_rad: float = math.radians(90.0),
         window_margin_rad: float = math.radians(0.5),
         quantum_rad: float = math.radians(1e-4),
+        applied_quantum_rad: float = 0.0,
     ) -> SafetyLimits:
         """Limits from the robot's model and the application's choices.
 
@@ -145,6 +154,8 @@ class SafetyLimits:
             window_rad: the robot's AXISCORR half-width (ROS context: 90 deg).
             window_margin_rad: stay this far inside the window.
             quantum_rad: resolution of the sent value (10^-decimals degrees).
+            applied_quantum_rad: the unit of the robot's rounding of what it applies
+                (:func:`wire_quantum_rad`; 0: it applies what it receives).
         """
         n = robot.n_joints
         if not (math.isfinite(period_s) and period_s > 0):
@@ -164,16 +175,30 @@ class SafetyLimits:
             raise InvalidInputError("window", "0 <= margin < half-width", f"{window_margin_rad}"
                                     f", {window_rad}")
         w = np.full(n, window_rad - window_margin_rad)
+        if not (math.isfinite(applied_quantum_rad) and applied_quantum_rad >= 0.0):
+            raise InvalidInputError("applied_quantum_rad", "a finite value >= 0",
+                                    f"{applied_quantum_rad}")
         unscaled = cls(float(period_s), v, a, robot.lower_rad + joint_margin_rad,
-                       robot.upper_rad - joint_margin_rad, -w, w, v, a, float(quantum_rad))
+                       robot.upper_rad - joint_margin_rad, -w, w, v, a, float(quantum_rad),
+                       float(applied_quantum_rad))
         return _scaled(unscaled, period_s)
+
+
+def wire_quantum_rad(decimals: int, apply_decimals: int | None) -> float:
+    """eps_a of the module docstring: the coarser of the sent value's resolution (10^-decimals
+    deg) and the robot's own rounding of what it applies (10^-apply_decimals deg; None: it
+    applies what it receives). The step the robot takes from two rounded totals differs from
+    the command's by up to this (a robot applying 0.01 deg: a step bounded to v_max T -
+    0.0001 deg became up to v_max T + 0.006 deg, beyond its speed)."""
+    d = decimals if apply_decimals is None else min(decimals, apply_decimals)
+    return math.radians(10.0 ** -d)
 
 
 def _scaled(limits: SafetyLimits, period_s: float) -> SafetyLimits:
     if not (math.isfinite(period_s) and period_s > 0):
         raise InvalidInputError("period_s", "a finite value > 0", f"{period_s}")
     q = limits.quantum_rad
-    step = limits.speed_rad_s * period_s - q
+    step = limits.speed_rad_s * period_s - max(q, limits.applied_quantum_rad)
     change = limits.accel_rad_s2 * period_s**2 - 2.0 * q
     if not (np.all(step > 0) and np.all(change > 0)):
         raise InvalidInputError("limits", "steps larger than the wire resolution",
