@@ -30,6 +30,21 @@ def test_small_run_on_the_panel_converges(capsys) -> None:
     assert out["path_length_m"] == pytest.approx(0.4, abs=0.1)
 
 
+def test_the_paint_map_is_written(tmp_path, capsys) -> None:
+    """``--png``: a colour map of the paint over the patch, its dots in the scale's colours."""
+    import matplotlib.image
+
+    png = tmp_path / "paint.png"
+    assert main([*SMALL, "--png", str(png)]) == 0
+    assert str(png) in capsys.readouterr().err
+    img = matplotlib.image.imread(png)[..., :3]
+    assert img.shape[0] > 300 and img.shape[1] > 500
+    rgb = {tuple(c) for c in (255 * img.reshape(-1, 3)).astype(int)}
+    # viridis' greens and blues (the dots, the colour bar), not only the axes' greys
+    coloured = [c for c in rgb if max(c) - min(c) > 60]
+    assert len(coloured) > 100, len(coloured)
+
+
 @pytest.mark.parametrize(("extra", "message"), [
     (["--mesh", "/nonexistent/part.stl"], "not found"),
     (["--pose", "1", "0", "nan", "0", "0", "0"], "--pose"),
@@ -37,6 +52,7 @@ def test_small_run_on_the_panel_converges(capsys) -> None:
     (["--standoff-mm", "-5"], "--standoff-mm"),
     (["--spacing-mm", "nan"], "--spacing-mm"),
     (["--pose", "6", "0", "0.65", "0", "0", "0"], "reach"),
+    (["--png", "map.jpg"], "--png"),
 ])
 def test_bad_input_says_one_line(capsys, extra: list[str], message: str) -> None:
     assert main([*SMALL, *extra]) == 2

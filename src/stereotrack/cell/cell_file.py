@@ -37,7 +37,9 @@ by :func:`stereotrack.cell.operator_input.require_human_input`),
 ``collision``: a collision cell shipped with the package, by name, or a path to a collision
 TOML (:mod:`stereotrack.collision.cell_file`). ``[remote]`` (the link to a remote station,
 :mod:`stereotrack.remote.link_security`): ``keys``, the cell's keys directory (``stereotrack
-cell keys``; relative to the cell file), ``revoked``, the names of stations refused.
+cell keys``; relative to the cell file), ``revoked``, the names of stations refused. ``[part]``
+(optional): the part ``stereotrack surface run CELL`` paints, a shipped sample or a mesh file
+and its pose in the cell (:mod:`stereotrack.cell.part_spec`).
 
 Validation at load: every mistake in the file is found (an unknown key, a wrong type, a value
 out of range, a malformed address, the two robots on one address and port, a start position
@@ -62,6 +64,7 @@ import numpy as np
 
 from stereotrack.calibration.marker import ARUCO_DICTIONARIES, CameraIntrinsics, MarkerSpec
 from stereotrack.cell.camera_keys import StereoSpec, read_intrinsics, read_stereo
+from stereotrack.cell.part_spec import PartSpec, read_part
 from stereotrack.cell.plausibility import check_models, check_units
 from stereotrack.cell.toml_checks import Problem, TomlLines, TomlReader, problem_line
 from stereotrack.errors import StereotrackError
@@ -214,6 +217,9 @@ class CellFile:
     """The remote link's keys ([remote])."""
     stereo: StereoSpec | None = None
     """The stereo rig ([follower.camera.stereo]; None: a mono camera, ``intrinsics`` its eye)."""
+    part: PartSpec | None = None
+    """The part ``surface run CELL`` paints ([part], :mod:`stereotrack.cell.part_spec`; None:
+    none)."""
 
     def follower_robot(self) -> Any:
         """The follower (its base placed, its camera frame): a :class:`~stereotrack.robot.Robot`."""
@@ -242,7 +248,8 @@ class CellFile:
 
 # -- reading --------------------------------------------------------------------------------------
 _ROBOT_KEYS = {f for f in RobotSpec.__dataclass_fields__ if f != "role"}
-_TOP_KEYS = {"name", "description", "collision", "follower", "leader", "operator", "remote"}
+_TOP_KEYS = {"name", "description", "collision", "follower", "leader", "operator", "remote",
+             "part"}
 
 
 def _robot(r: TomlReader, data: dict, role: str, defaults: RobotSpec) -> RobotSpec:
@@ -364,7 +371,8 @@ def parse_cell_file(text: str, source: str = "cell file", base_dir: Path | None 
     collision, collision_source = _collision(r, data, base_dir)
     cell = CellFile(name, source, follower, leader, camera, point, operator,  # type: ignore[arg-type]
                     collision, collision_source, description, base_dir, marker, intrinsics,
-                    remote=_remote(r, data, base_dir), stereo=stereo)
+                    remote=_remote(r, data, base_dir), stereo=stereo,
+                    part=read_part(r, data, base_dir))
     check_units(r, cell)
     if not r.problems:
         check_models(r, cell)

@@ -1,10 +1,12 @@
 """``stereotrack surface run``: a tool kept normal to a part's surface along raster passes.
 
-The part is a mesh (``--mesh``, STL/OBJ/PLY, in metres or ``--mesh-units mm``; without it a
-shipped sample, ``--sample panel`` by default) placed in the cell by ``--pose X Y Z R P Y``
-(metres, degrees, R = Rz(Y) Ry(P) Rx(R)). The passes are laid over ``--patch-mm`` in the chart
-(the sample's, or for a mesh of one's own the plane through ``--chart-centre-mm`` in the part
-frame seen along the part's -z, passes along its x), or read from ``--path-csv``. Modes:
+The part is a mesh (``--mesh``, STL/OBJ/PLY, in metres or ``--mesh-units mm``), a shipped
+sample (``--sample``), or else the cell file's ``[part]`` (:mod:`stereotrack.cell.part_spec`;
+without one ``--sample panel``), placed in the cell by ``--pose X Y Z R P Y`` (metres, degrees,
+R = Rz(Y) Ry(P) Rx(R); default the ``[part]``'s pose, or the sample's). The passes are laid
+over ``--patch-mm`` in the chart (the sample's, or for a mesh of one's own the plane through
+``--chart-centre-mm`` in the part frame seen along the part's -z, passes along its x), or read
+from ``--path-csv``. Modes:
 
 * ``--simulate``: the KR 16-2 simulated at the RSI cycle, every command through the safety
   layer (:mod:`stereotrack.sim.surface_path_run`);
@@ -17,7 +19,8 @@ frame seen along the part's -z, passes along its x), or read from ``--path-csv``
   refuses a scripted leader: a script moves emulated robots only. ``--local``: accept any sender
   (an emulated robot on this machine).
 
-Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
+``--png PATH``: the paint's thickness over the patch as a colour map (:mod:`stereotrack.
+paint_map`). Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
 (``--json``: one object; over RSI also :meth:`~stereotrack.cell.surface_run.SurfaceCellRun.
 summary`'s). Exit status 1 when a run over RSI failed, the robot faulted or a command went
 beyond a limit; 2 on bad input.
@@ -56,14 +59,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "default the shipped example, paper_lab.toml; without it: the real robot)")
     part = r.add_mutually_exclusive_group()
     part.add_argument("--mesh", type=Path, default=None, metavar="PART",
-                      help="the part's mesh (STL, OBJ, PLY)")
+                      help="the part's mesh (STL, OBJ, PLY; default: the cell file's [part], else "
+                      "--sample panel)")
     part.add_argument("--sample", choices=("panel", "elbow"), default=None,
-                      help="a shipped part (default: panel)")
+                      help="a shipped part (default: the cell file's [part], else panel)")
     r.add_argument("--mesh-units", choices=("m", "mm"), default="m",
                    help="the mesh file's length unit (default m)")
     r.add_argument("--pose", type=float, nargs=6, default=None,
                    metavar=("X", "Y", "Z", "R", "P", "Yaw"),
-                   help="the part in the cell: metres and degrees (default: the sample's)")
+                   help="the part in the cell: metres and degrees (default: the cell file's "
+                   "[part], else the sample's)")
     r.add_argument("--chart-centre-mm", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                    metavar=("X", "Y", "Z"), help="a mesh's patch centre, part frame")
     r.add_argument("--patch-mm", type=float, nargs=2, default=None, metavar=("L", "W"),
@@ -99,6 +104,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--local", action="store_true",
                    help="the real follower's run: accept datagrams from any sender (an "
                    "emulated robot on this machine)")
+    r.add_argument("--png", type=Path, default=None, metavar="PATH.png",
+                   help="write the paint's thickness over the patch as a colour map, the tool's "
+                   "path over it")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
@@ -154,6 +162,8 @@ def run(args: argparse.Namespace) -> int:
     from stereotrack.tool_path import Chart, patch_vertices, path_from_csv, raster_path
 
     _check_mode(args)
+    if args.png is not None and args.png.suffix.lower() != ".png":
+        raise InvalidInputError("--png", "a file name ending in .png", str(args.png))
     realtime = realtime_settings(args)
     standoff = _positive("--standoff-mm", args.standoff_mm) / 1e3
     spacing = _positive("--spacing-mm", args.spacing_mm) / 1e3
@@ -165,15 +175,18 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError("--standoff-mm", f"longer than the tool (--tool-length-mm "
                                 f"{tool:g}): the tool would be driven into the part",
                                 f"{args.standoff_mm:g}")
-    sample = SAMPLES[args.sample or "panel"] if args.mesh is None else None
-    pose = args.pose if args.pose is not None else (
+    part = _cell_part(args)
+    mesh_file, units = (args.mesh, args.mesh_units) if args.mesh is not None else (
+        (part.path, part.units) if part is not None and part.sample is None else (None, "m"))
+    sample = None if mesh_file is not None else SAMPLES[
+        args.sample or (part.sample if part is not None else None) or "panel"]
+    pose = args.pose if args.pose is not None else part.pose if part is not None else (
         (*sample.pose_xyz_m, *sample.pose_rpy_deg) if sample else (1.05, 0, 0.65, 0, 0, 0))
     if not all(math.isfinite(v) for v in pose):
         raise InvalidInputError("--pose", "six finite numbers", f"{list(pose)}")
     T = T_from_xyz_rpy(tuple(pose[:3]), tuple(pose[3:]))
     if sample is None:
-        mesh_file = args.mesh
-        surface = load_mesh(mesh_file, T, 1e-3 if args.mesh_units == "mm" else 1.0)
+        surface = load_mesh(mesh_file, T, 1e-3 if units == "mm" else 1.0)
     else:
         mesh_file = sample_path(sample.name)
         surface = load_sample(sample.name, T)
@@ -196,18 +209,43 @@ def run(args: argparse.Namespace) -> int:
         cone=SprayCone(args.spray_half_angle_deg, args.spray_beta), tool_length_m=tool / 1e3)
     patch = patch_vertices(surface, chart, L, W)
     head = {"mesh": str(mesh_file.name), "pose": list(pose)}
+
+    def paint_map(run) -> None:  # noqa: ANN001 - a SurfacePathRun
+        if args.png is None:
+            return
+        from stereotrack.paint_map import save_paint_map
+
+        try:
+            written = save_paint_map(args.png, chart, surface, patch, run.thickness, path,
+                                     title=head["mesh"])
+        except InvalidInputError as exc:
+            print(f"stereotrack surface run: no paint map: {exc}", file=sys.stderr)
+            return
+        print(f"stereotrack surface run: the paint map: {written}", file=sys.stderr)
+
     if args.emulated or args.cell is not None:
-        return _over_rsi(args, surface, path, patch, settings, head, realtime)
+        return _over_rsi(args, surface, path, patch, settings, head, realtime, paint_map)
     robot = load_robot("kr16_2")
     q0 = args.q0_deg if args.q0_deg is not None else (
         sample.q0_deg if sample else SAMPLES["panel"].q0_deg)
     result = run_surface_path(robot, surface, path, patch,
                               np.radians(np.asarray(q0, dtype=float)), settings)
     _print({**head, **result.summary()}, args.json)
+    paint_map(result)
     for kind, cycles in result.clamped_cycles.items():
         print(f"stereotrack surface run: the safety layer clipped {kind} in {cycles} cycles",
               file=sys.stderr)
     return 0
+
+
+def _cell_part(args: argparse.Namespace):  # noqa: ANN202 - PartSpec | None
+    """The cell file's ``[part]`` (:mod:`stereotrack.cell.part_spec`), unless ``--mesh`` or
+    ``--sample`` names the part (None: neither a cell nor its part)."""
+    if args.mesh is not None or args.sample is not None or args.cell is None:
+        return None
+    from stereotrack.cell import load_cell_file
+
+    return load_cell_file(args.cell).part
 
 
 def _print(summary: dict, as_json: bool) -> None:
@@ -221,7 +259,7 @@ def _print(summary: dict, as_json: bool) -> None:
 
 
 def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: dict,  # noqa: ANN001
-              realtime) -> int:  # noqa: ANN001
+              realtime, paint_map) -> int:  # noqa: ANN001
     """The dry run against the cell's emulated follower, or the real follower held by a
     person's input; exit status 1 on a failure, a fault or a command beyond a limit."""
     from stereotrack.cell import load_cell_file
@@ -251,6 +289,7 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     flush_repeated_warnings()
     summary = {**head, "cell": cell.source, **result.summary()}
     _print(summary, args.json)
+    paint_map(result.run)
     problems = [p for p in (result.failure,) if p]
     if result.run.commands_beyond_limits:
         problems.append(f"{result.run.commands_beyond_limits} commands beyond the safety "

@@ -5,7 +5,8 @@ Each part: its sample's pose, chart and patch (``size="small"``: a 100 x 60 mm p
 passes 50 mm apart at 200 mm/s, the 0.25 m stand-off, the default spray cone, simulated at 4 ms
 with every command through the RSI safety layer (:func:`~stereotrack.sim.surface_path_run.
 run_surface_path`). Figures: the normal and stand-off errors along the path, and the paint's
-thickness over the patch (relative to its mean) as a colour map in the chart's coordinates.
+thickness over the patch (relative to its mean) as a colour map in the chart's coordinates
+(:mod:`stereotrack.paint_map`, as ``surface run --png`` draws it).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ def run_parts(out_dir: Path, size: Size) -> tuple[dict[str, SurfacePathRun], Pat
     import matplotlib.pyplot as plt
 
     from stereotrack.mesh_samples import SAMPLES, load_sample
+    from stereotrack.paint_map import draw_paint_map
     from stereotrack.robot import load_robot
     from stereotrack.rsi.pc.factory import T_from_xyz_rpy
     from stereotrack.sim.surface_path_run import run_surface_path
@@ -66,13 +68,7 @@ def run_parts(out_dir: Path, size: Size) -> tuple[dict[str, SurfacePathRun], Pat
         row[0].set_ylabel(f"{name}: normal error [deg]")
         row[1].plot(run.t_s[on], 1e3 * run.standoff_error_m[on], lw=0.8)
         row[1].set_ylabel("stand-off error [mm]")
-        uv = 1e3 * chart.coordinates(surface.vertices_m[patch])
-        rel = run.thickness / run.thickness.mean()
-        sc = row[2].scatter(uv[:, 0], uv[:, 1], c=rel, cmap="viridis", s=40, vmin=0.6,
-                            vmax=1.4)
-        row[2].set_aspect("equal")
-        row[2].set_xlabel("along the passes [mm]")
-        row[2].set_ylabel("across [mm]")
+        sc = draw_paint_map(row[2], chart, surface, patch, run.thickness, path)
         fig.colorbar(sc, ax=row[2], label="paint / mean")
         for ax in row[:2]:
             ax.grid(True, alpha=0.3)
