@@ -67,3 +67,22 @@ def test_an_empty_mesh_and_no_simulate_are_refused(tmp_path, capsys) -> None:
     assert "triangle" in capsys.readouterr().err
     assert main(["surface", "run"]) == 2
     assert "--simulate" in capsys.readouterr().err
+
+
+def test_another_robot_from_its_urdf_paints_the_panel(capsys) -> None:
+    """``--robot URDF`` with ``--simulate``: a UR5 (example-robot-data) holds the tool, the
+    panel placed in its reach; without ``--q0-deg`` it is asked for, over RSI refused."""
+    from other_arms import example_robot_data_urdf
+
+    ur5 = example_robot_data_urdf("ur_description/urdf/ur5_robot.urdf")
+    if ur5 is None:
+        pytest.skip("example-robot-data is not installed (test extra)")
+    ur = ["--robot", str(ur5), "--pose", "0.45", "0.1", "0.0", "0", "0", "0"]
+    assert main([*SMALL, *ur, "--q0-deg", "0", "-90", "90", "-90", "-90", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["normal_error_deg"]["max"] < 0.5 and out["standoff_error_mm"]["max"] < 1.0
+    assert out["commands_beyond_limits"] == 0
+    assert main([*SMALL, *ur]) == 2
+    assert "--q0-deg" in capsys.readouterr().err
+    assert main(["surface", "run", "--emulated", "--robot", str(ur5)]) == 2
+    assert "--robot" in capsys.readouterr().err

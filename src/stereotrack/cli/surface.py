@@ -8,8 +8,9 @@ over ``--patch-mm`` in the chart (the sample's, or for a mesh of one's own the p
 ``--chart-centre-mm`` in the part frame seen along the part's -z, passes along its x), or read
 from ``--path-csv``. Modes:
 
-* ``--simulate``: the KR 16-2 simulated at the RSI cycle, every command through the safety
-  layer (:mod:`stereotrack.sim.surface_path_run`);
+* ``--simulate``: the KR 16-2 (or any serial arm's URDF, ``--robot``, its "camera" frame the
+  tool's, ``--q0-deg`` where it approaches from) simulated at the RSI cycle, every command
+  through the safety layer (:mod:`stereotrack.sim.surface_path_run`);
 * ``CELL --emulated`` (the dry run): the cell file's follower over RSI against its emulated
   controller, from its start position, the part placed in the cell's world frame
   (:mod:`stereotrack.cell.surface_run`); ``--in-process`` on simulated time;
@@ -35,6 +36,7 @@ import sys
 from pathlib import Path
 
 from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
+from stereotrack.cli.robot_arguments import add_robot_arguments
 
 __all__ = ["register"]
 
@@ -90,7 +92,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="from the tool frame to the tool's tip along its axis: the stand-off "
                    "must be longer (default 0: the frame at the tip)")
     r.add_argument("--q0-deg", type=float, nargs="+", default=None,
-                   help="joints to approach from (--simulate; default: above the part)")
+                   help="joints to approach from (--simulate; the KR 16-2's default: above the "
+                   "part; another --robot's: required)")
     mode = r.add_mutually_exclusive_group()
     mode.add_argument("--simulate", action="store_true", help="simulate the KR 16-2")
     mode.add_argument("--emulated", action="store_true",
@@ -108,6 +111,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="write the paint's thickness over the patch as a colour map, the tool's "
                    "path over it")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    add_robot_arguments(r, role="tool-holding (--simulate; its camera frame is the tool's)")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
 
@@ -130,6 +134,13 @@ def _check_mode(args: argparse.Namespace) -> None:
                                     "KR 16-2; a cell's follower: CELL --emulated)",
                                     f"{args.cell or args.input or '--in-process'}")
         return
+    own_robot = [o for o, v in (("--robot", args.robot != "kr16_2"),
+                                ("--camera-frame", args.camera_frame is not None),
+                                ("--camera-link", args.camera_link is not None),
+                                ("--lock-joints", bool(args.lock_joints))) if v]
+    if own_robot:
+        raise InvalidInputError(own_robot[0], "with --simulate (over RSI the cell file's "
+                                "follower holds the tool)", own_robot[0])
     if not args.emulated and args.cell is None:
         raise InvalidInputError(
             "mode", "--simulate, CELL --emulated (the dry run against the cell's emulated "
@@ -150,13 +161,12 @@ def _check_mode(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
 
+    from stereotrack.cli.robot_arguments import joints_deg_to_rad, robot_from_args
     from stereotrack.deposition import SprayCone
     from stereotrack.errors import InvalidInputError
     from stereotrack.mesh_samples import SAMPLES, load_sample, sample_path
     from stereotrack.mesh_surface import load_mesh
-    from stereotrack.robot import load_robot
     from stereotrack.rsi.pc.factory import T_from_xyz_rpy
     from stereotrack.sim.surface_path_run import SurfacePathSettings, run_surface_path
     from stereotrack.tool_path import Chart, patch_vertices, path_from_csv, raster_path
@@ -225,11 +235,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.emulated or args.cell is not None:
         return _over_rsi(args, surface, path, patch, settings, head, realtime, paint_map)
-    robot = load_robot("kr16_2")
+    robot = robot_from_args(args)
+    if args.q0_deg is None and args.robot != "kr16_2":
+        raise InvalidInputError("--q0-deg", f"the {robot.n_joints} joints (deg) to approach "
+                                f"the part from, for a robot other than the KR 16-2", "none")
     q0 = args.q0_deg if args.q0_deg is not None else (
         sample.q0_deg if sample else SAMPLES["panel"].q0_deg)
     result = run_surface_path(robot, surface, path, patch,
-                              np.radians(np.asarray(q0, dtype=float)), settings)
+                              joints_deg_to_rad(robot, list(q0), "--q0-deg"), settings)
     _print({**head, **result.summary()}, args.json)
     paint_map(result)
     for kind, cycles in result.clamped_cycles.items():
