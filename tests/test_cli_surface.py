@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from stereotrack.cli.main import main
@@ -86,3 +87,32 @@ def test_another_robot_from_its_urdf_paints_the_panel(capsys) -> None:
     assert "--q0-deg" in capsys.readouterr().err
     assert main(["surface", "run", "--emulated", "--robot", str(ur5)]) == 2
     assert "--robot" in capsys.readouterr().err
+
+
+def test_the_run_is_recorded_and_reads_back(tmp_path, capsys) -> None:
+    """``--record``: every sample of the run with its normal error and the path's fields, the
+    printed figures and the paint in the metadata; a file already there is refused before the
+    run."""
+    pytest.importorskip("mcap")
+    from stereotrack.recording.reader import read_recording
+
+    path = tmp_path / "paint.mcap"
+    assert main([*SMALL, "--record", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rec = read_recording(path)
+    assert rec.complete and rec.roles() == ["follower"]
+    trace = rec.trace("follower")
+    assert trace.t_s.size == out["cycles"] + 1 and np.all(np.diff(trace.t_s) > 0)
+    on = np.array([m["on_path"] for m in trace.cycles])
+    err = trace.pointing_error_deg[on & np.isfinite(trace.pointing_error_deg)]
+    assert err.max() == pytest.approx(out["normal_error_deg"]["max"], rel=1e-6)
+    stand = np.array([m["standoff_error_m"] for m in trace.cycles], dtype=float)[on]
+    assert 1e3 * np.nanmax(np.abs(stand)) == pytest.approx(out["standoff_error_mm"]["max"],
+                                                           rel=1e-6)
+    assert rec.json_metadata("surface_summary")["coverage"] == out["coverage"]
+    paint = rec.json_metadata("surface_paint")
+    assert len(paint["thickness"]) == len(paint["vertices_world_m"]) == out["patch_vertices"]
+    assert rec.metadata["run"]["command"] == "surface run"
+    assert "/tf" in rec.messages or any(t.startswith("/tf") for t in rec.messages)
+    assert main([*SMALL, "--record", str(path)]) == 2  # there already: refused
+    assert "--record" in capsys.readouterr().err

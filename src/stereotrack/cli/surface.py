@@ -21,7 +21,9 @@ from ``--path-csv``. Modes:
   (an emulated robot on this machine).
 
 ``--png PATH``: the paint's thickness over the patch as a colour map (:mod:`stereotrack.
-paint_map`). Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
+paint_map`); ``--record PATH.mcap``: the finished run, cycle by cycle, with its figures and the
+paint (:mod:`stereotrack.recording.surface_recording`; Foxglove, ``stereotrack inspect``).
+Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
 (``--json``: one object; over RSI also :meth:`~stereotrack.cell.surface_run.SurfaceCellRun.
 summary`'s). Exit status 1 when a run over RSI failed, the robot faulted or a command went
 beyond a limit; 2 on bad input.
@@ -36,6 +38,7 @@ import sys
 from pathlib import Path
 
 from stereotrack.cli.realtime_arguments import add_realtime_arguments, realtime_settings
+from stereotrack.cli.record_option import add_record_argument
 from stereotrack.cli.robot_arguments import add_robot_arguments
 
 __all__ = ["register"]
@@ -111,6 +114,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="write the paint's thickness over the patch as a colour map, the tool's "
                    "path over it")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    add_record_argument(r)
     add_robot_arguments(r, role="tool-holding (--simulate; its camera frame is the tool's)")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
     r.set_defaults(func=run)
@@ -174,6 +178,12 @@ def run(args: argparse.Namespace) -> int:
     _check_mode(args)
     if args.png is not None and args.png.suffix.lower() != ".png":
         raise InvalidInputError("--png", "a file name ending in .png", str(args.png))
+    if args.record is not None:  # before the run: a recording it would lose is refused
+        from stereotrack.cli.record_option import check_extra, check_target, recorder_options
+
+        check_extra()
+        check_target(args)
+        recorder_options(args)
     realtime = realtime_settings(args)
     standoff = _positive("--standoff-mm", args.standoff_mm) / 1e3
     spacing = _positive("--spacing-mm", args.spacing_mm) / 1e3
@@ -220,7 +230,10 @@ def run(args: argparse.Namespace) -> int:
     patch = patch_vertices(surface, chart, L, W)
     head = {"mesh": str(mesh_file.name), "pose": list(pose)}
 
-    def paint_map(run) -> None:  # noqa: ANN001 - a SurfacePathRun
+    def paint_map(run, robot, summary) -> None:  # noqa: ANN001 - a SurfacePathRun, its robot
+        """``--png`` and ``--record`` of the finished run."""
+        if args.record is not None:
+            _record(args, run, robot, surface, summary)
         if args.png is None:
             return
         from stereotrack.paint_map import save_paint_map
@@ -243,12 +256,26 @@ def run(args: argparse.Namespace) -> int:
         sample.q0_deg if sample else SAMPLES["panel"].q0_deg)
     result = run_surface_path(robot, surface, path, patch,
                               joints_deg_to_rad(robot, list(q0), "--q0-deg"), settings)
-    _print({**head, **result.summary()}, args.json)
-    paint_map(result)
+    summary = {**head, **result.summary()}
+    _print(summary, args.json)
+    paint_map(result, robot, summary)
     for kind, cycles in result.clamped_cycles.items():
         print(f"stereotrack surface run: the safety layer clipped {kind} in {cycles} cycles",
               file=sys.stderr)
     return 0
+
+
+def _record(args: argparse.Namespace, run, robot, surface, summary: dict) -> None:  # noqa: ANN001
+    """``--record``: the finished run into the file (:mod:`stereotrack.recording.
+    surface_recording`), one line on stderr."""
+    from stereotrack.cli.record_option import recorder_options, report_line
+    from stereotrack.recording.surface_recording import write_surface_run
+
+    config = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()
+              if k != "func"}
+    report = write_surface_run(args.record, run, robot, surface, summary, config,
+                               options=recorder_options(args))
+    print(f"stereotrack surface run: {report_line(report, args.record)}", file=sys.stderr)
 
 
 def _cell_part(args: argparse.Namespace):  # noqa: ANN202 - PartSpec | None
@@ -302,7 +329,7 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     flush_repeated_warnings()
     summary = {**head, "cell": cell.source, **result.summary()}
     _print(summary, args.json)
-    paint_map(result.run)
+    paint_map(result.run, cell.follower_robot(), summary)
     problems = [p for p in (result.failure,) if p]
     if result.run.commands_beyond_limits:
         problems.append(f"{result.run.commands_beyond_limits} commands beyond the safety "

@@ -123,7 +123,8 @@ ROBOT_CYCLE: dict[str, Any] = {
         "watchdog": {"type": "string", "description": "waiting, stale, resuming, fresh"},
         "status": {"type": "string", "description": "the controller's status (simulator)"},
         "pointing_error_deg": {**_NUMBER, "description": "the kinematic pointing error: the view "
-                               "axis against the target's direction"},
+                               "axis against the target's direction (surface run: the tool "
+                               "axis against the surface normal)"},
         "image_pointing_error_deg": {**_NUMBER, "description": "the pointing error the "
                                      "follower's picture shows: the view axis against the "
                                      "measured marker's direction in the camera frame (an "
@@ -132,7 +133,15 @@ ROBOT_CYCLE: dict[str, Any] = {
         "clearance_m": {**_NUMBER, "description": "smallest follower-to-leader-or-cell "
                         "distance (simulator; null between samples)"},
         "status_code": {"type": "integer"},
-        "task_error": {**_VECTOR, "description": "the task error the controller saw"}},
+        "task_error": {**_VECTOR, "description": "the task error the controller saw"},
+        "standoff_error_m": {**_NUMBER, "description": "surface run: the tool's distance to the "
+                             "surface less the stand-off"},
+        "foot_speed_m_s": {**_NUMBER, "description": "surface run: the speed of the tool axis' "
+                           "foot on the surface"},
+        "on_path": {"type": "boolean", "description": "surface run: the reference is on the "
+                    "path (not the approach, not past its end)"},
+        "over_patch": {"type": "boolean", "description": "surface run: over the patch"},
+        "spray_on": {"type": "boolean", "description": "surface run: the spray is on"}},
     "required": ["t_s", "ipoc", "q_measured_rad"]}
 
 RSI_TIMING: dict[str, Any] = {
