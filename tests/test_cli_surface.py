@@ -116,3 +116,34 @@ def test_the_run_is_recorded_and_reads_back(tmp_path, capsys) -> None:
     assert "/tf" in rec.messages or any(t.startswith("/tf") for t in rec.messages)
     assert main([*SMALL, "--record", str(path)]) == 2  # there already: refused
     assert "--record" in capsys.readouterr().err
+
+
+def test_the_viewer_shows_the_part_its_paint_and_the_path(capsys, monkeypatch) -> None:
+    """``--view``: the run played back, the part's mesh, one coloured point per patch vertex
+    (the paint map's colours: thicker is yellower), the sprayed path's segments."""
+    pytest.importorskip("viser", reason="the 'view' extra is not installed")
+    import socket
+
+    from stereotrack.view import part_scene
+
+    shown = {}
+    add = part_scene.add_part
+
+    def spy(viewer, surface, patch, thickness, path):  # noqa: ANN001, ANN202
+        shown.update(add(viewer, surface, patch, thickness, path), n=len(patch),
+                     faces=len(surface.faces), thickness=thickness)
+        return shown
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setattr(part_scene, "add_part", spy)
+    assert main([*SMALL, "--view", "--no-browser", "--port", str(port),
+                 "--view-seconds", "2"]) == 0
+    assert f"http://127.0.0.1:{port}/" in capsys.readouterr().err
+    assert {"/part", "/paint", "/path"} <= set(shown)
+    colours = part_scene.paint_colours(shown["thickness"])
+    assert colours.shape == (shown["n"], 3)
+    order = np.argsort(shown["thickness"])  # viridis: red+green grow with the value
+    rg = colours[order, 0].astype(int) + colours[order, 1]
+    assert rg[-1] > rg[0]

@@ -22,7 +22,9 @@ from ``--path-csv``. Modes:
 
 ``--png PATH``: the paint's thickness over the patch as a colour map (:mod:`stereotrack.
 paint_map`); ``--record PATH.mcap``: the finished run, cycle by cycle, with its figures and the
-paint (:mod:`stereotrack.recording.surface_recording`; Foxglove, ``stereotrack inspect``).
+paint (:mod:`stereotrack.recording.surface_recording`; Foxglove, ``stereotrack inspect``);
+``--view``: the finished run played back in the browser, the part and its paint in the scene
+(:mod:`stereotrack.view.part_scene`).
 Prints the figures of :meth:`~stereotrack.sim.surface_path_run.SurfacePathRun.summary`
 (``--json``: one object; over RSI also :meth:`~stereotrack.cell.surface_run.SurfaceCellRun.
 summary`'s). Exit status 1 when a run over RSI failed, the robot faulted or a command went
@@ -114,6 +116,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="write the paint's thickness over the patch as a colour map, the tool's "
                    "path over it")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--view", action="store_true",
+                   help="play the finished run back in the browser viewer, the part and its "
+                   "paint in the scene (extra 'view'; Ctrl-C stops)")
+    r.add_argument("--port", type=int, default=8080, help="viewer port on 127.0.0.1 (--view)")
+    r.add_argument("--no-browser", action="store_true", help="do not open a browser (--view)")
+    r.add_argument("--view-seconds", type=float, default=None, help=argparse.SUPPRESS)
     add_record_argument(r)
     add_robot_arguments(r, role="tool-holding (--simulate; its camera frame is the tool's)")
     add_realtime_arguments(r, who="the server and the emulated follower (--emulated)")
@@ -178,6 +186,10 @@ def run(args: argparse.Namespace) -> int:
     _check_mode(args)
     if args.png is not None and args.png.suffix.lower() != ".png":
         raise InvalidInputError("--png", "a file name ending in .png", str(args.png))
+    if args.view:  # before the run, as --record's file
+        from stereotrack.view.extras import require
+
+        require("viser", "view", "the viewer (--view)")
     if args.record is not None:  # before the run: a recording it would lose is refused
         from stereotrack.cli.record_option import check_extra, check_target, recorder_options
 
@@ -230,10 +242,16 @@ def run(args: argparse.Namespace) -> int:
     patch = patch_vertices(surface, chart, L, W)
     head = {"mesh": str(mesh_file.name), "pose": list(pose)}
 
-    def paint_map(run, robot, summary) -> None:  # noqa: ANN001 - a SurfacePathRun, its robot
-        """``--png`` and ``--record`` of the finished run."""
+    def paint_map(run, robot, summary, cell=None) -> None:  # noqa: ANN001 - a SurfacePathRun
+        """``--record``, ``--png`` and ``--view`` of the finished run (``cell``: the viewer's
+        sim Cell, None: the robot in the paper's)."""
         if args.record is not None:
             _record(args, run, robot, surface, summary)
+        _png(run)
+        if args.view:
+            _view(args, run, robot, surface, patch, path, cell)
+
+    def _png(run) -> None:  # noqa: ANN001
         if args.png is None:
             return
         from stereotrack.paint_map import save_paint_map
@@ -263,6 +281,21 @@ def run(args: argparse.Namespace) -> int:
         print(f"stereotrack surface run: the safety layer clipped {kind} in {cycles} cycles",
               file=sys.stderr)
     return 0
+
+
+def _view(args: argparse.Namespace, run, robot, surface, patch, path, cell) -> None:  # noqa: ANN001
+    """``--view``: the run played back, the part, its paint and the path in the scene
+    (:mod:`stereotrack.view.part_scene`)."""
+    from stereotrack.sim.cell import Cell, paper_cell
+    from stereotrack.view import serve_run
+    from stereotrack.view.part_scene import add_part, surface_replay
+
+    cell = cell or Cell(robot, paper_cell().leader)
+    serve_run(surface_replay(run, robot), cell=cell, port=args.port,
+              open_browser=not args.no_browser, max_wall_s=args.view_seconds,
+              announce=lambda url: print(f"stereotrack surface run: viewer at {url} (Ctrl-C "
+                                         "stops)", file=sys.stderr, flush=True),
+              on_open=lambda viewer: add_part(viewer, surface, patch, run.thickness, path))
 
 
 def _record(args: argparse.Namespace, run, robot, surface, summary: dict) -> None:  # noqa: ANN001
@@ -329,7 +362,10 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     flush_repeated_warnings()
     summary = {**head, "cell": cell.source, **result.summary()}
     _print(summary, args.json)
-    paint_map(result.run, cell.follower_robot(), summary)
+    from stereotrack.sim.cell import Cell
+
+    robot = cell.follower_robot()
+    paint_map(result.run, robot, summary, Cell(robot, cell.leader_robot()))
     problems = [p for p in (result.failure,) if p]
     if result.run.commands_beyond_limits:
         problems.append(f"{result.run.commands_beyond_limits} commands beyond the safety "

@@ -120,13 +120,21 @@ def serve_run(
     stop: threading.Event | None = None,
     max_wall_s: float | None = None,
     announce: Announce | None = None,
+    on_open: Callable[[CellViewer], object] | None = None,
 ) -> SessionStats:
     """Play a finished simulator run back in the viewer, in real time (see module docstring).
 
-    ``cell`` must be the cell the run was simulated in (default: the paper's cell).
+    ``cell`` must be the cell the run was simulated in (default: the paper's cell);
+    ``on_open(viewer)``, once it serves: scene objects of the caller's (a painted part).
     """
     viewer = open_viewer(cell, port=port, open_browser=open_browser, camera=camera,
                          announce=announce)
+    if on_open is not None:
+        try:
+            on_open(viewer)
+        except BaseException:
+            viewer.close()
+            raise
     return _serve(viewer, ReplayRun(result), loop=loop, realtime_factor=realtime_factor,
                   record_dir=record_dir, record_fps=record_fps, stop=stop,
                   max_wall_s=max_wall_s)
