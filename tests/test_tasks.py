@@ -267,6 +267,11 @@ def test_task_jacobian_has_rank_two(name, case):
     J = ROBOT.camera_state(case.q_rad).J_world
     sJ = np.linalg.svd(J, compute_uv=False)
     assume(sJ[-1] > 0.02 * sJ[0])
+    if name == "pan_tilt":  # its own singularity: the line of sight vertical (the pan's
+        # derivative grows as 1 / sin of the angle from it; 0.42 deg gave s1 / s0 = 8e-5)
+        x, _ = ROBOT.camera_pose(case.q_rad)
+        u = (case.p_world_m - x) / np.linalg.norm(case.p_world_m - x)
+        assume(abs(u[2]) < math.cos(math.radians(5.0)))
     try:
         terms = make_task(name).evaluate(_los(case.q_rad, case.p_world_m))
     except TaskUndefinedError:
@@ -401,3 +406,16 @@ def test_zero_error_straight_behind(robot, name):
     los = _los(q, x - 2.0 * R[:, 2])
     np.testing.assert_allclose(make_task(name).evaluate(los).error, 0.0, atol=1e-12)
     assert pointing_angle_rad(los) == pytest.approx(math.pi, abs=1e-9)
+
+
+def test_pan_tilt_is_near_singular_near_a_vertical_line_of_sight_stereographic_is_not():
+    """The case hypothesis found: the line of sight 0.42 deg from vertical. Pan/tilt's Jacobian
+    is near rank one there (its representation singularity, Section III), the stereographic
+    projection's is not (its only one is 180 deg from the view axis)."""
+    q = np.array([0.0, -1.46875, 1.90625, 0.0, -2.015625, 0.0])
+    p = np.array([0.9128511, 0.0, 2.19386483])
+    ratios = {}
+    for name in ("pan_tilt", "stereographic"):
+        s = np.linalg.svd(make_task(name).evaluate(_los(q, p)).jacobian, compute_uv=False)
+        ratios[name] = s[1] / s[0]
+    assert ratios["pan_tilt"] < 1e-4 < 0.1 < ratios["stereographic"], ratios
