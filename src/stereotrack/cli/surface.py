@@ -173,7 +173,6 @@ def _check_mode(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     from stereotrack.cli.robot_arguments import joints_deg_to_rad, robot_from_args
     from stereotrack.deposition import SprayCone
     from stereotrack.errors import InvalidInputError
@@ -242,7 +241,7 @@ def run(args: argparse.Namespace) -> int:
     patch = patch_vertices(surface, chart, L, W)
     head = {"mesh": str(mesh_file.name), "pose": list(pose)}
 
-    def paint_map(run, robot, summary, cell=None) -> None:  # noqa: ANN001 - a SurfacePathRun
+    def after_run(run, robot, summary, cell=None) -> None:  # noqa: ANN001 - a SurfacePathRun
         """``--record``, ``--png`` and ``--view`` of the finished run (``cell``: the viewer's
         sim Cell, None: the robot in the paper's)."""
         if args.record is not None:
@@ -265,7 +264,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"stereotrack surface run: the paint map: {written}", file=sys.stderr)
 
     if args.emulated or args.cell is not None:
-        return _over_rsi(args, surface, path, patch, settings, head, realtime, paint_map)
+        return _over_rsi(args, surface, path, patch, settings, head, realtime, after_run)
     robot = robot_from_args(args)
     if args.q0_deg is None and args.robot != "kr16_2":
         raise InvalidInputError("--q0-deg", f"the {robot.n_joints} joints (deg) to approach "
@@ -276,7 +275,7 @@ def run(args: argparse.Namespace) -> int:
                               joints_deg_to_rad(robot, list(q0), "--q0-deg"), settings)
     summary = {**head, **result.summary()}
     _print(summary, args.json)
-    paint_map(result, robot, summary)
+    after_run(result, robot, summary)
     for kind, cycles in result.clamped_cycles.items():
         print(f"stereotrack surface run: the safety layer clipped {kind} in {cycles} cycles",
               file=sys.stderr)
@@ -332,7 +331,7 @@ def _print(summary: dict, as_json: bool) -> None:
 
 
 def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: dict,  # noqa: ANN001
-              realtime, paint_map) -> int:  # noqa: ANN001
+              realtime, after_run) -> int:  # noqa: ANN001
     """The dry run against the cell's emulated follower, or the real follower held by a
     person's input; exit status 1 on a failure, a fault or a command beyond a limit."""
     from stereotrack.cell import load_cell_file
@@ -341,6 +340,7 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     from stereotrack.cell.surface_robot import run_surface_robot
     from stereotrack.cell.surface_run import run_surface_cell
     from stereotrack.cli.log_lines import flush_repeated_warnings
+    from stereotrack.sim.cell import Cell
 
     cell = load_cell_file(args.cell)
     kind = args.input or (None if args.emulated else cell.operator.input)
@@ -362,10 +362,8 @@ def _over_rsi(args: argparse.Namespace, surface, path, patch, settings, head: di
     flush_repeated_warnings()
     summary = {**head, "cell": cell.source, **result.summary()}
     _print(summary, args.json)
-    from stereotrack.sim.cell import Cell
-
     robot = cell.follower_robot()
-    paint_map(result.run, robot, summary, Cell(robot, cell.leader_robot()))
+    after_run(result.run, robot, summary, Cell(robot, cell.leader_robot()))
     problems = [p for p in (result.failure,) if p]
     if result.run.commands_beyond_limits:
         problems.append(f"{result.run.commands_beyond_limits} commands beyond the safety "
