@@ -193,8 +193,12 @@ def test_capsule_capsule_matches_coal_near_parallel_and_zero_length(p0, d1, q0, 
     if shrink != 1e-7:  # coal takes a 1e-7 m capsule for a point (off by its half length)
         ref = _coal_distance(*_coal_capsule(p0, p1, ra), *_coal_capsule(q0, q1, rb))
         # coal's own error on segments within 1e-6 rad of parallel reaches ~2e-7 m (seen on two
-        # segments sharing an end point: 0 exactly, coal 1.7e-7; exactly parallel: 4.7e-9)
-        assert d == pytest.approx(ref, abs=1e-6 if near_parallel else TOL_M)
+        # segments sharing an end point: 0 exactly, coal 1.7e-7; exactly parallel: 4.7e-9), and
+        # up to 1e-3 rad on short ones ~3e-6 m (8 and 5.5 mm segments 1 m apart at 1e-3 rad:
+        # coal 0.99999987, exactly 0.99999719 = the search's and ours; coal's gjk_tolerance
+        # does not change it). Ours is held to the exact search above, at TOL_M
+        assert d == pytest.approx(ref, abs=1e-6 if near_parallel else
+                                  1e-5 if tilt is not None else TOL_M)
     if d > 1e-6:  # witness points: on the surfaces, their gap the distance along the normal
         a, b, n = out[1:4], out[4:7], out[7:10]
         assert np.linalg.norm(n) == pytest.approx(1.0)
