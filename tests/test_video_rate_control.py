@@ -124,3 +124,20 @@ def test_frames_not_presented_are_a_congestion_the_copies_hide_never_a_reason_fo
     before = ctl.bitrate_bps
     d, _ = _run(ctl, 4.0, 6.0, loss=0.0, rtt_s=0.3, frame_loss=0.25)
     assert d.bitrate_bps < before and ctl.redundancy == 2
+
+
+def test_at_the_floor_the_copies_the_loss_needs_stay_and_the_frame_rate_goes():
+    """Congested by frames unshown at the lowest bitrate on the smallest rung, the receiver's
+    report at 3 % loss: the three copies stay (one less broke more frames, and the next report
+    put it back: a key frame each time), the frame rate is halved instead."""
+    ctl = VideoRateControl(SIZE, 25.0, start_bps=2e6, max_bps=2e6)
+    _run(ctl, 0.0, 4.0, loss=0.03, rtt_s=0.3)
+    assert ctl.redundancy == 3
+    copies = set()
+    t = 4.0
+    while t < 60.0:
+        ctl.update(VideoFeedback(t, t_report_s=t, loss=0.03, rtt_s=0.3, frame_loss=1.0))
+        copies.add(ctl.redundancy)
+        t += 0.5
+    assert ctl.bitrate_bps == ctl.min_bps and ctl.rung == len(ctl.scales) - 1
+    assert copies == {3} and ctl.fps_divisor >= 2

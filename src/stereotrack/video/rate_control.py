@@ -33,7 +33,10 @@ Every ``update`` (twice a second), with the worst viewer's figures:
   with two copies about 1 % of the frames still lose a packet and wait a round trip for its
   retransmission (the frames after it too), with three 0.03 %. It stays on (the loss it hides
   is the link's still); one copy less only when congested at the lowest bitrate on the
-  smallest rung, before the frame rate;
+  smallest rung, before the frame rate, and never below what the receiver report's loss asks
+  for (a copy dropped there broke frames on the 3 % link, more "frames unshown", the copy back
+  at the next report: at 2 Mbit/s the copies went 3, 2, 3 ..., each change a key frame, the
+  picture at 16 fps);
 * the picture size follows the encoder's bitrate (bits per pixel ``bpp = bitrate / (w h fps)``): one
   rung of ``scales`` down when ``bpp < bpp_low``, one up when the rung above would have
   ``bpp > bpp_high``; the frame rate is halved (to ``min_fps``) only at ``min_bps`` on the
@@ -238,7 +241,7 @@ class VideoRateControl:
             self._t_clean_since = None
             if t - self._t_changed >= self.hold_s:
                 floor = target <= self.min_bps * 1.01 and self.rung == len(self.scales) - 1
-                if floor and self.redundancy > 1:
+                if floor and self.redundancy > max(1, want):  # copies the loss needs stay
                     self.redundancy -= 1
                     self._t_changed = t
                     self.changes += 1
