@@ -259,26 +259,39 @@ def test_an_emulated_robot_that_never_took_the_stop_is_ended_by_the_drive():
         assert r.stop_reason is None and r.cycles > 0 and r.valid_answers == 0, r
 
 
-def test_pose_drive_gives_up_on_a_pose_the_command_cannot_reach(cell) -> None:  # noqa: ANN001
-    """A safety layer that keeps the command from the pose (here: A1 held 5 deg short): a few
-    legs again, then the drive says how far short, never a loop for ever."""
-    from stereotrack.calibration.pose_drive import MAX_STUCK_LEGS
-
+def _drive_one_leg(cell, goal_offset_deg, robot_step, cycles):  # noqa: ANN001, ANN202
+    """A PoseDrive of the cell's leader to its start + ``goal_offset_deg``, run until it holds:
+    each cycle the robot takes ``robot_step(drive, q, step) -> q``. Returns (drive, q, goal)."""
     robot = cell.leader_robot()
     q0 = np.radians(cell.leader.start_deg)
-    goal = q0 + np.radians([20, 0, 0, 0, 0, 0])
-    wall = q0[0] + np.radians(15.0)
+    goal = q0 + np.radians(goal_offset_deg)
     v = robot.speed_limit_rad_s
     drive = PoseDrive(robot, 0.004, goal[None], q0[None], np.zeros((1, 3)),
                       speed_limit_rad_s=v, accel_limit_rad_s2=5 * v)
     drive.release(0)
     q = q0.copy()
-    for k in range(100000):
+    for k in range(cycles):
         step = drive.plan(q, 0.004 * k)
         if step is None:
             break
-        q = q + np.clip(np.array(step), -v * 0.004, v * 0.004)
+        q = robot_step(drive, q, np.array(step))
+    return drive, q, goal
+
+
+def test_pose_drive_gives_up_on_a_pose_the_command_cannot_reach(cell) -> None:  # noqa: ANN001
+    """A safety layer that keeps the command from the pose (here: A1 held 5 deg short): a few
+    legs again, then the drive says how far short, never a loop for ever."""
+    from stereotrack.calibration.pose_drive import MAX_STUCK_LEGS
+
+    v = cell.leader_robot().speed_limit_rad_s
+    wall = np.radians(cell.leader.start_deg[0] + 15.0)
+
+    def clamped(drive, q, step):  # noqa: ANN001, ANN202
+        q = q + np.clip(step, -v * 0.004, v * 0.004)
         q[0] = min(q[0], wall)
+        return q
+
+    drive, _, _ = _drive_one_leg(cell, [20, 0, 0, 0, 0, 0], clamped, 100000)
     assert drive.arrived_at_s() is not None and drive.short_of_pose is not None
     pose, short_deg = drive.short_of_pose
     assert pose == 0 and short_deg == pytest.approx(5.0, abs=1e-6) and drive._legs == MAX_STUCK_LEGS
@@ -290,21 +303,13 @@ def test_pose_drive_goes_on_while_each_leg_gets_nearer(cell) -> None:  # noqa: A
     and stands on the pose (it gave up after 5 legs, 3.7 deg short, on a busy PC)."""
     from stereotrack.calibration.pose_drive import ARRIVED_RAD, MAX_STUCK_LEGS
 
-    robot = cell.leader_robot()
-    q0 = np.radians(cell.leader.start_deg)
-    goal = q0 + np.radians([20, -10, 5, 0, 0, 0])
-    v = robot.speed_limit_rad_s
-    drive = PoseDrive(robot, 0.004, goal[None], q0[None], np.zeros((1, 3)),
-                      speed_limit_rad_s=v, accel_limit_rad_s2=5 * v)
-    drive.release(0)
-    q = q0.copy()
-    for k in range(1000000):
-        step = drive.plan(q, 0.004 * k)
-        if step is None:
-            break
-        q = q + np.array(step)
+    def rolled_back(drive, q, step):  # noqa: ANN001, ANN202
+        q = q + step
         if drive._path_over:  # the leg's last step: half the leg rolled back
             q = q - 0.5 * (q - drive._q0)
+        return q
+
+    drive, q, goal = _drive_one_leg(cell, [20, -10, 5, 0, 0, 0], rolled_back, 1000000)
     assert drive.arrived_at_s() is not None and drive.short_of_pose is None
     assert drive._legs > MAX_STUCK_LEGS
     assert np.max(np.abs(q - goal)) <= ARRIVED_RAD
